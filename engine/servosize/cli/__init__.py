@@ -1,0 +1,35 @@
+"""Command-line interface: ``servosize run | template | motor | batch | watch | demo``.
+
+Each command lives in its own module with a ``register(app)`` function; heavy imports
+happen inside the commands so that ``servosize --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import typer
+
+from servosize.cli import batch_cmd, motor_cmd, run_cmd
+
+app = typer.Typer(
+    name="servosize",
+    help="Size servo-axes (motor, gearbox, inverter) from intake workbooks.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+for _module in (run_cmd, motor_cmd, batch_cmd):
+    _module.register(app)
+
+
+@app.command("version")
+def version() -> None:
+    """Print the engine version."""
+    from servosize import __version__
+
+    typer.echo(__version__)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

@@ -1,0 +1,9 @@
+"""``servosize motor NAME``: the electrical characterisation of one catalog motor."""
+
+from __future__ import annotations
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the commands of this module to ``app``."""

@@ -1,0 +1,9 @@
+"""``servosize run``, ``servosize template`` and ``servosize demo``."""
+
+from __future__ import annotations
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the commands of this module to ``app``."""

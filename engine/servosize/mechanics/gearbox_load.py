@@ -1,0 +1,115 @@
+"""The load seen at the gearbox output shaft (thesis eq. 4.3) and its moments (eq. 4.11).
+
+It does not depend on the motor or gearbox chosen: the engine computes it once per axis
+and every selection method (discrete, sweep, continuous) reuses it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from servosize.numerics import cycle_mean, cycle_rms
+
+
+@dataclass(frozen=True)
+class LoadMoments:
+    """Scalar moments of the gearbox-output load over one cycle.
+
+    Attributes
+    ----------
+    cycle_time_s : float
+        t_c. [s]
+    omega_max_rad_s : float
+        max |omega_l|. [rad/s]
+    omega_rms_rad_s : float
+        ||omega_l||_2. [rad/s]
+    a_rms_nm : float
+        A_rms = ||A||_2 (eq. 4.9). [N m]
+    omega_dot_rms_rad_s2 : float
+        ||omega_dot_l||_2 (eq. 4.9). [rad/s^2]
+    a_omega_dot_mean_w_s : float
+        (A omega_dot_l)_mean (eq. 4.9). [W/s]
+    nu_w_s : float
+        Load factor nu = 2 [omega_dot_rms A_rms + (A omega_dot)_mean] (eq. 4.11). [W/s]
+    """
+
+    cycle_time_s: float
+    omega_max_rad_s: float
+    omega_rms_rad_s: float
+    a_rms_nm: float
+    omega_dot_rms_rad_s2: float
+    a_omega_dot_mean_w_s: float
+    nu_w_s: float
+
+    def as_json(self) -> dict[str, float]:
+        """The ``load`` block of ``results.json`` (shared/spec/results.md)."""
+        return {
+            "cycle_time_s": self.cycle_time_s,
+            "omega_max_rad_s": self.omega_max_rad_s,
+            "omega_rms_rad_s": self.omega_rms_rad_s,
+            "a_rms_nm": self.a_rms_nm,
+            "omega_dot_rms_rad_s2": self.omega_dot_rms_rad_s2,
+            "a_omega_dot_mean_w_s": self.a_omega_dot_mean_w_s,
+            "nu_w_s": self.nu_w_s,
+        }
+
+
+@dataclass(frozen=True)
+class GearboxLoad:
+    """Motion and torque at the gearbox output over one cycle (eq. 4.3).
+
+    Samples follow the convention of ``servosize.numerics`` (uniform, end point excluded).
+
+    Attributes
+    ----------
+    t_s : ndarray
+        Sample instants. [s]
+    cycle_time_s : float
+        t_c. [s]
+    theta_l : ndarray
+        Gearbox output angle theta_l. [rad]
+    omega_l : ndarray
+        Gearbox output speed omega_l. [rad/s]
+    omega_dot_l : ndarray
+        Gearbox output acceleration. [rad/s^2]
+    A : ndarray
+        Torque the gearbox output must deliver to the chain, A(t) of eq. 4.3. [N m]
+    """
+
+    t_s: np.ndarray
+    cycle_time_s: float
+    theta_l: np.ndarray
+    omega_l: np.ndarray
+    omega_dot_l: np.ndarray
+    A: np.ndarray
+
+    @property
+    def samples(self) -> int:
+        """Number of samples N."""
+        return int(self.t_s.shape[0])
+
+    @property
+    def direct_flow(self) -> np.ndarray:
+        """Per sample, True where the power flows from the gearbox to the load (eq. 4.2).
+
+        A omega_l > 0 is direct flow (eta_hat = eta_dir); A omega_l < 0 is inverse flow
+        (eta_hat = 1/eta_inv). A omega_l = 0 is counted as direct (no power, no loss).
+        """
+        return self.A * self.omega_l >= 0.0
+
+    def moments(self) -> LoadMoments:
+        """Moments of eqs. 4.9 and 4.11 by the periodic rectangle rule."""
+        a_rms = float(cycle_rms(self.A))
+        wd_rms = float(cycle_rms(self.omega_dot_l))
+        a_wd = float(cycle_mean(self.A * self.omega_dot_l))
+        return LoadMoments(
+            cycle_time_s=float(self.cycle_time_s),
+            omega_max_rad_s=float(np.max(np.abs(self.omega_l))),
+            omega_rms_rad_s=float(cycle_rms(self.omega_l)),
+            a_rms_nm=a_rms,
+            omega_dot_rms_rad_s2=wd_rms,
+            a_omega_dot_mean_w_s=a_wd,
+            nu_w_s=2.0 * (wd_rms * a_rms + a_wd),  # eq. 4.11
+        )

@@ -1,0 +1,151 @@
+"""What one sizing run produces, handed to the writers (workbook, JSON, PDF report).
+
+The numbers follow the results contract (``shared/spec/results.md``): ``AxisOutcome.json``
+is exactly the axis entry of ``results.json``. Time series and plot data that are too
+large for the JSON travel beside it as plain arrays. The writers at the edges
+(``servosize.workbook.results_writer``, ``servosize.report``) consume only these objects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SolverReport:
+    """Facts about one NLP solve (results.json ``continuous.solver`` and discrete solves).
+
+    Attributes
+    ----------
+    name : str
+        ``"ipopt"``.
+    version : str
+        Solver version string.
+    route : str
+        ``"executable"`` (Pyomo SolverFactory) or ``"casadi"`` (NL file into CasADi's Ipopt).
+    termination : str
+        Termination condition as the solver reported it (``"optimal"``, ...).
+    seconds : float
+        Wall time of write + solve. [s]
+    ok : bool
+        True when the termination is optimal (or locally optimal / acceptable).
+    starts : int
+        Number of starting points (global search), 1 for a single solve.
+    """
+
+    name: str
+    version: str
+    route: str
+    termination: str
+    seconds: float
+    ok: bool
+    starts: int = 1
+
+    def as_json(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "version": self.version,
+            "route": self.route,
+            "termination": self.termination,
+            "ok": self.ok,
+            "starts": self.starts,
+            "seconds": self.seconds,
+        }
+
+
+@dataclass(frozen=True)
+class Curve:
+    """A named x-y curve for a chart, with axis labels carrying units."""
+
+    name: str
+    x: np.ndarray
+    y: np.ndarray
+    x_label: str = ""
+    y_label: str = ""
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """The selected motor's speed-torque envelope and the operating cycle on it.
+
+    All arrays SI: speeds [rad/s], torques [N m]. ``eta_map`` is the motor efficiency
+    (eq. 3.46) on the grid ``map_speed_rad_s`` x ``map_torque_nm`` (shape torque x speed),
+    NaN outside the envelope; None when the motor lacks the data.
+    """
+
+    motor: str
+    speed_rad_s: np.ndarray
+    continuous_torque_nm: np.ndarray | None
+    peak_torque_nm: np.ndarray | None
+    cycle_speed_rad_s: np.ndarray
+    cycle_torque_nm: np.ndarray
+    rms_speed_rad_s: float
+    rms_torque_nm: float
+    map_speed_rad_s: np.ndarray | None = None
+    map_torque_nm: np.ndarray | None = None
+    eta_map: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class ContinuousPlot:
+    """Objective over the (alpha, beta) domain for the contour figure (figs. 5.7-5.11).
+
+    ``value`` and ``feasible`` have shape (len(beta), len(alpha)); ``value`` is NaN where
+    the objective is undefined. ``catalog_points`` are the real (alpha_j, beta_k) pairs.
+    ``fits`` are the parameter fits against their catalog points (figs. 5.1, 5.3).
+    """
+
+    objective: str
+    alpha: np.ndarray
+    beta: np.ndarray
+    value: np.ndarray
+    feasible: np.ndarray
+    minima: list[tuple[float, float, float]]
+    optimum: tuple[float, float, float] | None
+    catalog_points: list[tuple[float, float]] = field(default_factory=list)
+    fits: list[Curve] = field(default_factory=list)
+    fit_points: list[Curve] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class AxisOutcome:
+    """Everything one axis produced.
+
+    Attributes
+    ----------
+    json : dict
+        The axis entry of ``results.json`` (contract keys, SI, plus documented extensions).
+    profiles : dict of str to ndarray
+        Columns of sheet ``Profiles:<axis>`` for the selected pair, header with unit
+        (``"t [s]"``, ``"M [N m]"``, ...) to samples. Empty when nothing was selected.
+    nodes : dict of str to ndarray
+        Columns of sheet ``Nodes:<axis>``: ``"t [s]"`` then speed and torque at every node.
+    objective_curves : list of Curve
+        Objective against gear ratio for the leading candidates.
+    envelope : Envelope or None
+        The selected motor's envelope with the operating cycle.
+    continuous_plot : ContinuousPlot or None
+        Data for the continuous-selection figures.
+    inputs : dict
+        Plain-text description of the axis inputs for the report (motion, chain, load).
+    """
+
+    json: dict[str, Any]
+    profiles: dict[str, np.ndarray] = field(default_factory=dict)
+    nodes: dict[str, np.ndarray] = field(default_factory=dict)
+    objective_curves: list[Curve] = field(default_factory=list)
+    envelope: Envelope | None = None
+    continuous_plot: ContinuousPlot | None = None
+    inputs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ProjectOutcome:
+    """One sized workbook: ``json`` is the whole ``results.json`` document."""
+
+    json: dict[str, Any]
+    axes: tuple[AxisOutcome, ...]
+    timings_s: dict[str, float] = field(default_factory=dict)

@@ -1,0 +1,363 @@
+"""The validated project: frozen dataclasses in SI units.
+
+This module is the contract between the intake reader (``servosize.workbook``), which
+builds these objects from an intake workbook (``shared/spec/intake-workbook.md``), and the
+physics (``motion``, ``mechanics``, ``electrical``, ``selection``), which consumes them.
+Nothing here reads files or knows about spreadsheets.
+
+Every quantity is SI: seconds, metres or radians, kilograms, newtons, newton metres,
+watts, amperes, ohms, radians per second. Angular speeds from catalogs (rpm) are stored
+in rad/s; inertias (kg cm^2 in catalogs) in kg m^2. A field whose unit is not obvious
+from the SI rule carries it as a suffix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+Objective = Literal["rms_torque", "motor_energy", "total_energy", "peak_torque"]
+OBJECTIVES: tuple[Objective, ...] = ("rms_torque", "motor_energy", "total_energy", "peak_torque")
+
+EfficiencyModel = Literal["output_only", "whole_block"]
+EFFICIENCY_MODELS: tuple[EfficiencyModel, ...] = ("output_only", "whole_block")
+
+MotionOf = Literal["end_effector", "input"]
+MOTION_OF: tuple[MotionOf, ...] = ("end_effector", "input")
+
+Law = Literal[
+    "dwell",
+    "cycloidal",
+    "harmonic",
+    "poly345",
+    "poly4567",
+    "modified_trapezoid",
+    "modified_sine",
+    "trapezoidal",
+]
+LAWS: tuple[Law, ...] = (
+    "dwell",
+    "cycloidal",
+    "harmonic",
+    "poly345",
+    "poly4567",
+    "modified_trapezoid",
+    "modified_sine",
+    "trapezoidal",
+)
+
+LoadKind = Literal["constant", "viscous", "coulomb", "quadratic"]
+LOAD_KINDS: tuple[LoadKind, ...] = ("constant", "viscous", "coulomb", "quadratic")
+
+BlockType = Literal[
+    "inertia",
+    "gear",
+    "belt",
+    "pulley",
+    "screw",
+    "rack_pinion",
+    "four_bar",
+    "crank_slider",
+    "slotted_lever",
+    "geneva",
+    "table",
+    "multibody",
+]
+BLOCK_TYPES: tuple[BlockType, ...] = (
+    "inertia",
+    "gear",
+    "belt",
+    "pulley",
+    "screw",
+    "rack_pinion",
+    "four_bar",
+    "crank_slider",
+    "slotted_lever",
+    "geneva",
+    "table",
+    "multibody",
+)
+
+Coordinate = Literal["angle", "length"]
+"""What a position coordinate measures: an angle [rad] or a length [m]."""
+
+
+# --------------------------------------------------------------------------- motion
+@dataclass(frozen=True)
+class Segment:
+    """One segment of a motion law (sheet ``Motion``), starting and ending at rest.
+
+    Parameters
+    ----------
+    law : Law
+        Segment law name.
+    duration_s : float
+        Segment duration. [s]
+    stroke : float
+        Signed displacement over the segment. [rad] or [m], see ``AxisSpec.coordinate``.
+    """
+
+    law: Law
+    duration_s: float
+    stroke: float
+
+
+@dataclass(frozen=True)
+class MotionPoints:
+    """One cycle of sampled motion (sheet ``MotionPoints``).
+
+    ``t_s`` is strictly increasing within ``[0, cycle_time)``; the cycle is periodic, so the
+    position at ``t = cycle_time`` equals ``p[0]`` plus the net stroke (zero for a closed
+    cycle). ``v`` and ``a`` are optional; missing ones come from a periodic spline.
+    Units: [s]; [rad] or [m]; per second; per second squared.
+    """
+
+    t_s: np.ndarray
+    p: np.ndarray
+    v: np.ndarray | None = None
+    a: np.ndarray | None = None
+
+
+# --------------------------------------------------------------------------- load
+@dataclass(frozen=True)
+class LoadTerm:
+    """One row of sheet ``Load``: an external action C_p on the end-effector (sec. 2.2).
+
+    Parameters
+    ----------
+    kind : LoadKind
+        ``constant``: C_p = value; ``viscous``: -value*v; ``coulomb``: -value*sign(v);
+        ``quadratic``: -value*v*|v|.
+    value : float
+        SI value: [N] or [N m] (constant, coulomb); [N s/m] or [N m s/rad] (viscous);
+        [N s^2/m^2] or [N m s^2/rad^2] (quadratic).
+    t_from_s, t_to_s : float or None
+        Window of the cycle where the row acts; None means the cycle's start or end. [s]
+    """
+
+    kind: LoadKind
+    value: float
+    t_from_s: float | None = None
+    t_to_s: float | None = None
+
+
+@dataclass(frozen=True)
+class LoadPoints:
+    """Sheet ``LoadPoints``: C_p samples over one periodic cycle. [s], [N] or [N m]"""
+
+    t_s: np.ndarray
+    c_p: np.ndarray
+
+
+# --------------------------------------------------------------------------- chain
+@dataclass(frozen=True)
+class BlockTable:
+    """Tabulated mechanism data for ``table`` and ``multibody`` blocks (sec. 2.6.1).
+
+    ``columns`` maps a column name without unit (``theta_in``, ``theta_out``, ``tau``,
+    ``dtau``, ``J``, ``dJ``, ``dV``, ``C_w1``, ``C_w2``, ``C_acc``) to its SI samples.
+    """
+
+    sheet: str
+    columns: dict[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class BlockSpec:
+    """One block of the transmission chain (sheet ``Transmission``).
+
+    Parameters
+    ----------
+    index : int
+        Position in the chain, 1 = motor side (after the selected gearbox).
+    type : BlockType
+        Block type.
+    params : dict of str to float
+        Parameters in SI (lengths [m], angles [rad], masses [kg], inertias [kg m^2],
+        gravity [m/s^2]; ``tau`` dimensionless or [m/rad]); ``branch`` as +1.0 / -1.0,
+        ``slots`` as a float holding an integer.
+    phase : float
+        Mechanical phase of eq. 2.27d. [rad] or [m], the block's input coordinate.
+    eta_dir, eta_inv : float
+        Direct and inverse efficiency (eq. 2.23), in (0, 1].
+    table : BlockTable or None
+        For ``table`` and ``multibody`` blocks.
+    place : str
+        Where the block came from, for error messages (``"Transmission!B7"``).
+    """
+
+    index: int
+    type: BlockType
+    params: dict[str, float]
+    phase: float = 0.0
+    eta_dir: float = 1.0
+    eta_inv: float = 1.0
+    table: BlockTable | None = None
+    place: str = ""
+
+
+@dataclass(frozen=True)
+class AxisSpec:
+    """One servo-axis: its motion, load and transmission (sheets ``Axes`` onwards).
+
+    Parameters
+    ----------
+    name : str
+        Axis id.
+    cycle_time_s : float
+        Cycle time. [s]
+    motion_of : MotionOf
+        Whether the motion law is the end-effector's or the gearbox output's.
+    coordinate : Coordinate
+        What the motion law's position measures: an angle or a length.
+    segments : tuple of Segment
+        Motion law as segments; empty when ``motion_points`` is given.
+    motion_points : MotionPoints or None
+        Motion law as samples.
+    loads : tuple of LoadTerm
+        External actions, summed.
+    load_points : LoadPoints or None
+        Tabulated external action, added to ``loads``.
+    blocks : tuple of BlockSpec
+        The chain, block 1 first. Empty: the end-effector is the gearbox output.
+    notes : str
+        Free text from the workbook (plain text, never markup).
+    """
+
+    name: str
+    cycle_time_s: float
+    motion_of: MotionOf = "end_effector"
+    coordinate: Coordinate = "angle"
+    segments: tuple[Segment, ...] = ()
+    motion_points: MotionPoints | None = None
+    loads: tuple[LoadTerm, ...] = ()
+    load_points: LoadPoints | None = None
+    blocks: tuple[BlockSpec, ...] = ()
+    notes: str = ""
+
+
+# --------------------------------------------------------------------------- catalogs
+@dataclass(frozen=True)
+class MotorSpec:
+    """One catalog motor, datasheet values in SI; ``None`` where the datasheet is silent.
+
+    Currents are RMS. ``R_pp_ohm`` is phase-to-phase (P_Cu = 1.5 R_pp I^2, eq. 3.28).
+    Speeds are [rad/s] (catalog rpm converted). ``k_t1, k_t2, k_f1, k_f2`` are pre-fitted
+    coefficients (thesis Table 5.1) used as given when present: [N m/A], [N m/A^2],
+    [W s/rad], [W s^2/rad^2].
+    """
+
+    name: str
+    M_0_nm: float | None = None
+    I_0_a: float | None = None
+    M_n_nm: float | None = None
+    omega_n_rad_s: float | None = None
+    I_n_a: float | None = None
+    M_max_nm: float | None = None
+    I_max_a: float | None = None
+    omega_max_rad_s: float | None = None
+    k_t_nm_a: float | None = None
+    R_pp_ohm: float | None = None
+    J_m_kg_m2: float | None = None
+    M_2_nm: float | None = None
+    omega_2_rad_s: float | None = None
+    k_t1: float | None = None
+    k_t2: float | None = None
+    k_f1: float | None = None
+    k_f2: float | None = None
+    price: float | None = None
+    inverter: str | None = None
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class GearboxSpec:
+    """One catalog gearbox. ``ratio`` is beta = input speed / output speed.
+
+    ``J_in_kg_m2`` is the inertia reflected to the input (motor) shaft; ``eta`` the
+    efficiency (eq. 4.2 takes eta_dir = eta_inv = eta). ``None`` where the catalog is silent.
+    ``flipped`` marks a gearbox mounted backwards (sec. 5.2.1), ratio 1/beta.
+    """
+
+    name: str
+    ratio: float
+    J_in_kg_m2: float | None = None
+    eta: float | None = None
+    n_in_max_rad_s: float | None = None
+    M_out_max_nm: float | None = None
+    M_out_n_nm: float | None = None
+    price: float | None = None
+    flipped: bool = False
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class InverterSpec:
+    """One inverter at one switching frequency (eq. 3.27, thesis Table 3.2).
+
+    P_inv = k_i0 + k_i1 |I| + k_i2 I^2 with I the RMS motor current. [W], [W/A], [W/A^2]
+    """
+
+    name: str
+    I_max_a: float | None
+    f_s_hz: float
+    k_i0_w: float
+    k_i1_w_a: float
+    k_i2_w_a2: float
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """Where a catalog comes from."""
+
+    vendor: str = ""
+    document: str = ""
+    date: str = ""
+    source: str = ""
+    notes: str = ""
+
+
+@dataclass(frozen=True)
+class Catalogs:
+    """The candidate components of a project."""
+
+    motors: tuple[MotorSpec, ...]
+    gearboxes: tuple[GearboxSpec, ...]
+    inverters: tuple[InverterSpec, ...] = ()
+    motor_provenance: Provenance = field(default_factory=Provenance)
+    gearbox_provenance: Provenance = field(default_factory=Provenance)
+    inverter_provenance: Provenance = field(default_factory=Provenance)
+
+
+# --------------------------------------------------------------------------- project
+@dataclass(frozen=True)
+class Settings:
+    """Sheet ``Project`` (key/value), SI.
+
+    ``torque_margin`` is a fraction (10 % -> 0.10): the RMS and peak limits become
+    M_n / (1 + margin) and M_max / (1 + margin).
+    """
+
+    objective: Objective = "total_energy"
+    efficiency_model: EfficiencyModel = "output_only"
+    samples: int = 2000
+    switching_frequency_hz: float = 10e3
+    allow_flipped_gearboxes: bool = True
+    torque_margin: float = 0.0
+    continuous: bool = True
+    inertia_ratio_limit: float = 10.0
+
+
+@dataclass(frozen=True)
+class ProjectSpec:
+    """A validated intake workbook."""
+
+    name: str
+    settings: Settings
+    axes: tuple[AxisSpec, ...]
+    catalogs: Catalogs
+    warnings: tuple[str, ...] = ()
+    source: str = ""

@@ -1,0 +1,97 @@
+"""Units at the edges: headers such as ``J_m [kg cm^2]`` parsed with pint, values to SI.
+
+One pint application registry for the whole process (``pint.set_application_registry``),
+so that quantities pickle across processes and Dask workers.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+
+import pint
+
+ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+pint.set_application_registry(ureg)
+
+_HEADER = re.compile(r"^\s*(?P<name>[^\[\]]*?)\s*(?:\[(?P<unit>[^\[\]]*)\])?\s*$")
+
+# Dimensions by name, as pint writes them.
+DIMENSIONLESS = "dimensionless"
+DIMENSIONS: dict[str, str] = {
+    "time": "[time]",
+    "length": "[length]",
+    "angle": DIMENSIONLESS,
+    "mass": "[mass]",
+    "inertia": "[mass] * [length] ** 2",
+    "torque": "[mass] * [length] ** 2 / [time] ** 2",
+    "force": "[mass] * [length] / [time] ** 2",
+    "speed": "1 / [time]",
+    "current": "[current]",
+    "resistance": "[mass] * [length] ** 2 / [current] ** 2 / [time] ** 3",
+    "power": "[mass] * [length] ** 2 / [time] ** 3",
+    "frequency": "1 / [time]",
+    "acceleration": "[length] / [time] ** 2",
+}
+
+
+class UnitProblem(ValueError):
+    """A unit that pint cannot parse or that has the wrong dimension."""
+
+
+def split_header(text: str) -> tuple[str, str | None]:
+    """Split ``"J_m [kg cm^2]"`` into ``("J_m", "kg cm^2")``; no brackets gives ``None``."""
+    m = _HEADER.match(str(text))
+    if not m:
+        return str(text).strip(), None
+    unit = m.group("unit")
+    return m.group("name").strip(), (unit.strip() if unit is not None else None)
+
+
+@lru_cache(maxsize=512)
+def _parse(unit: str) -> pint.Quantity:
+    cleaned = unit.strip().replace("²", "^2").replace("·", " ").replace("Ω", "ohm")
+    if cleaned in ("", "-", "1"):
+        return ureg.Quantity(1.0)
+    try:
+        q = ureg.parse_expression(cleaned)
+    except Exception as exc:  # pint raises several types for bad input
+        raise UnitProblem(f"'{unit}' is not a unit pint understands") from exc
+    if not isinstance(q, pint.Quantity):  # a bare number
+        return ureg.Quantity(float(q))
+    return q
+
+
+def factor_to_si(unit: str, dimension: str) -> float:
+    """Factor that turns a value in ``unit`` into SI, checking ``dimension``.
+
+    Parameters
+    ----------
+    unit : str
+        A unit pint parses (``"kg cm^2"``, ``"rpm"``, ``"deg"``, ``"%"``).
+    dimension : str
+        A pint dimensionality string or a key of ``DIMENSIONS``.
+
+    Returns
+    -------
+    float
+        Multiply a value in ``unit`` by this to get SI (radians for angles).
+
+    Raises
+    ------
+    UnitProblem
+        If the unit does not parse or has another dimension.
+    """
+    dim = DIMENSIONS.get(dimension, dimension)
+    q = _parse(unit)
+    want = ureg.get_dimensionality(dim) if dim != DIMENSIONLESS else ureg.dimensionless.dimensionality
+    if q.dimensionality != want:
+        raise UnitProblem(f"'{unit}' is not a unit of {dimension}")
+    return float(q.to_base_units().magnitude) if dim != DIMENSIONLESS else float(
+        q.to(ureg.dimensionless).magnitude
+    )
+
+
+def to_si(value: float, unit: str, dimension: str) -> float:
+    """Convert ``value`` in ``unit`` to SI (see ``factor_to_si``)."""
+    return float(value) * factor_to_si(unit, dimension)
