@@ -1,0 +1,620 @@
+"""Catalogs of motors, gearboxes and inverters: bundled by name, or a CSV / xlsx file by path.
+
+A catalog is a table with the columns of the intake workbook's catalog sheets
+(``shared/spec/intake-workbook.md``, "Catalog sheets"): row 1 the header, units in square
+brackets, one component per row; blank rows and rows whose first cell starts with ``#``
+are skipped. Values are converted to SI through ``servosize.units`` (pint): rpm -> rad/s,
+kg cm^2 -> kg m^2, kHz -> Hz. Every problem of a table is reported at once with its cell.
+
+Bundled catalogs live in the top-level ``catalogs/`` folder, listed with their provenance
+in ``catalogs/index.toml`` (override the folder with the environment variable
+``SERVOSIZE_CATALOGS``). ``docs/catalogs.md`` documents the format and every catalog.
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import math
+import os
+import tomllib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Literal
+
+from servosize.errors import InputError, Problem
+from servosize.spec import Catalogs, GearboxSpec, InverterSpec, MotorSpec, Provenance
+from servosize.units import UnitProblem, factor_to_si, split_header
+
+Kind = Literal["motors", "gearboxes", "inverters"]
+KINDS: tuple[Kind, ...] = ("motors", "gearboxes", "inverters")
+SHEETS: dict[str, str] = {"motors": "Motors", "gearboxes": "Gearboxes", "inverters": "Inverters"}
+PROJECT_KEYS: dict[str, str] = {
+    "motors": "Project!motor_catalog",
+    "gearboxes": "Project!gearbox_catalog",
+    "inverters": "Project!inverter_catalog",
+}
+TABLE_SUFFIXES = (".csv", ".xlsx", ".xlsm")
+
+_TORQUE = "torque"
+_TORQUE_PER_A = "[mass] * [length] ** 2 / [time] ** 2 / [current]"
+_TORQUE_PER_A2 = "[mass] * [length] ** 2 / [time] ** 2 / [current] ** 2"
+_ENERGY = "[mass] * [length] ** 2 / [time] ** 2"  # W s/rad = W/rpm x const = J
+_POWER_S2 = "[mass] * [length] ** 2 / [time]"  # W s^2/rad^2
+_POWER_PER_A = "[mass] * [length] ** 2 / [time] ** 3 / [current]"
+_POWER_PER_A2 = "[mass] * [length] ** 2 / [time] ** 3 / [current] ** 2"
+_DIMENSIONLESS = "dimensionless"
+
+Rule = Literal["positive", "nonnegative", "any", "fraction"]
+
+
+def bundled_dir() -> Path:
+    """The folder of the bundled catalogs (``$SERVOSIZE_CATALOGS`` or ``<repo>/catalogs``)."""
+    env = os.environ.get("SERVOSIZE_CATALOGS")
+    return Path(env) if env else Path(__file__).resolve().parents[3] / "catalogs"
+
+
+# --------------------------------------------------------------------------- columns
+@dataclass(frozen=True)
+class Column:
+    """How one catalog column maps onto a spec field.
+
+    ``dimension`` None marks a text column; ``scale`` multiplies the SI value (R_ph -> R_pp).
+    """
+
+    field: str
+    dimension: str | None
+    rule: Rule = "any"
+    required: bool = False
+    scale: float = 1.0
+    example: str = ""
+
+
+def _num(field: str, dimension: str, rule: Rule = "positive", example: str = "", **kw: Any) -> Column:
+    return Column(field, dimension, rule, example=example, **kw)
+
+
+def _text(field: str, required: bool = False) -> Column:
+    return Column(field, None, required=required)
+
+
+MOTOR_COLUMNS: dict[str, Column] = {
+    "name": _text("name", required=True),
+    "m_0": _num("M_0_nm", _TORQUE, example="N m"),
+    "i_0": _num("I_0_a", "current", example="A"),
+    "m_n": _num("M_n_nm", _TORQUE, example="N m"),
+    "n_n": _num("omega_n_rad_s", "speed", example="rpm"),
+    "i_n": _num("I_n_a", "current", example="A"),
+    "m_max": _num("M_max_nm", _TORQUE, example="N m"),
+    "i_max": _num("I_max_a", "current", example="A"),
+    "n_max": _num("omega_max_rad_s", "speed", example="rpm"),
+    "k_t": _num("k_t_nm_a", _TORQUE_PER_A, example="N m/A"),
+    "r_pp": _num("R_pp_ohm", "resistance", example="ohm"),
+    "r_ph": _num("R_pp_ohm", "resistance", example="ohm", scale=2.0),  # star: R_pp = 2 R_ph
+    "j_m": _num("J_m_kg_m2", "inertia", "nonnegative", example="kg cm^2"),
+    "m_2": _num("M_2_nm", _TORQUE, example="N m"),
+    "n_2": _num("omega_2_rad_s", "speed", example="rpm"),
+    "k_t1": _num("k_t1", _TORQUE_PER_A, example="N m/A"),
+    "k_t2": _num("k_t2", _TORQUE_PER_A2, "any", example="N m/A^2"),
+    "k_f1": _num("k_f1", _ENERGY, "nonnegative", example="W/rpm"),
+    "k_f2": _num("k_f2", _POWER_S2, "nonnegative", example="W/rpm^2"),
+    "price": _num("price", _DIMENSIONLESS, "nonnegative"),
+    "inverter": _text("inverter"),
+    "source": _text("source"),
+}
+GEARBOX_COLUMNS: dict[str, Column] = {
+    "name": _text("name", required=True),
+    "ratio": _num("ratio", _DIMENSIONLESS, required=True),
+    "beta": _num("ratio", _DIMENSIONLESS, required=True),
+    "j_in": _num("J_in_kg_m2", "inertia", "nonnegative", example="kg cm^2"),
+    "j_r": _num("J_in_kg_m2", "inertia", "nonnegative", example="kg m^2"),
+    "eta": _num("eta", _DIMENSIONLESS, "fraction"),
+    "n_in_max": _num("n_in_max_rad_s", "speed", example="rpm"),
+    "m_out_max": _num("M_out_max_nm", _TORQUE, example="N m"),
+    "m_out_n": _num("M_out_n_nm", _TORQUE, example="N m"),
+    "price": _num("price", _DIMENSIONLESS, "nonnegative"),
+    "source": _text("source"),
+}
+INVERTER_COLUMNS: dict[str, Column] = {
+    "name": _text("name", required=True),
+    "module": _text("name", required=True),
+    "i_max": _num("I_max_a", "current", example="A"),
+    "f_s": _num("f_s_hz", "frequency", required=True, example="kHz"),
+    "k_i0": _num("k_i0_w", "power", "any", required=True, example="W"),
+    "k_i1": _num("k_i1_w_a", _POWER_PER_A, "any", required=True, example="W/A"),
+    "k_i2": _num("k_i2_w_a2", _POWER_PER_A2, "any", required=True, example="W/A^2"),
+    "source": _text("source"),
+}
+# Columns vendors' files carry that the model does not use: accepted silently.
+IGNORED_COLUMNS: dict[str, frozenset[str]] = {
+    "motors": frozenset(
+        {"index", "alpha", "p_n", "k_e", "l_pp", "l_d", "l_q", "pole_pairs", "poles", "u_dc", "note", "notes",
+         "j_m_brake", "mass"}
+    ),
+    "gearboxes": frozenset({"index", "note", "notes", "n_in_n", "backlash", "mass", "stages"}),
+    "inverters": frozenset({"index", "note", "notes"}),
+}
+COLUMNS: dict[str, dict[str, Column]] = {
+    "motors": MOTOR_COLUMNS,
+    "gearboxes": GEARBOX_COLUMNS,
+    "inverters": INVERTER_COLUMNS,
+}
+
+_RULE_TEXT = {"positive": "> 0", "nonnegative": ">= 0", "any": "", "fraction": "in (0, 1]"}
+
+
+def column_letter(index: int) -> str:
+    """Spreadsheet column letter of a 0-based index (0 -> A, 26 -> AA)."""
+    letters = ""
+    n = index + 1
+    while n:
+        n, r = divmod(n - 1, 26)
+        letters = chr(65 + r) + letters
+    return letters
+
+
+def _blank(value: Any) -> bool:
+    return value is None or (isinstance(value, str) and not value.strip())
+
+
+def _skipped_row(row: Sequence[Any]) -> bool:
+    """Blank rows and rows whose first cell starts with ``#`` are skipped (intake rule)."""
+    if all(_blank(v) for v in row):
+        return True
+    return isinstance(row[0], str) and row[0].lstrip().startswith("#")
+
+
+def _as_number(value: Any) -> float | None:
+    """A finite float from a cell, or None if the cell is not a number."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int | float):
+        x = float(value)
+    elif isinstance(value, str):
+        try:
+            x = float(value.strip())
+        except ValueError:
+            return None
+    else:
+        return None
+    return x if math.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class _Mapped:
+    index: int
+    header: str
+    column: Column
+    factor: float
+
+
+def _map_header(
+    header: Sequence[Any], kind: str, sheet: str, header_row: int, problems: list[Problem], warnings: list[str] | None
+) -> list[_Mapped]:
+    columns = COLUMNS[kind]
+    mapped: list[_Mapped] = []
+    seen: dict[str, str] = {}
+    for j, raw in enumerate(header):
+        if _blank(raw):
+            continue
+        place = f"{sheet}!{column_letter(j)}{header_row}"
+        name, unit = split_header(str(raw))
+        key = name.strip().lower()
+        col = columns.get(key)
+        if col is None:
+            if key not in IGNORED_COLUMNS[kind] and warnings is not None:
+                warnings.append(f"{place}: column {str(raw)!r} is not a {kind} catalog column; ignored")
+            continue
+        if col.field in seen:
+            problems.append(
+                Problem(place, str(raw), f"one column for {col.field}", f"duplicate of column {seen[col.field]!r}")
+            )
+            continue
+        seen[col.field] = str(raw)
+        factor = 1.0
+        if col.dimension is not None:
+            if unit is None and col.dimension != _DIMENSIONLESS:
+                problems.append(
+                    Problem(
+                        place,
+                        str(raw),
+                        f"a unit in brackets, e.g. '{name} [{col.example}]'",
+                        f"column {name} is dimensional and has no unit",
+                    )
+                )
+                continue
+            if unit is not None:
+                try:
+                    factor = factor_to_si(unit, col.dimension)
+                except UnitProblem as exc:
+                    expected = f"a unit of the dimension of {col.example}" if col.example else "a dimensionless unit"
+                    problems.append(Problem(place, str(raw), expected, str(exc)))
+                    continue
+        mapped.append(_Mapped(j, str(raw), col, factor * col.scale))
+    for field in dict.fromkeys(c.field for c in columns.values() if c.required):
+        if field not in seen:
+            aliases = " or ".join(k for k, c in columns.items() if c.field == field)
+            problems.append(Problem(sheet, "no such column", f"a column {aliases}", f"{kind} need {field}"))
+    return mapped
+
+
+def _rows(
+    header: Sequence[Any],
+    rows: Sequence[Sequence[Any]],
+    kind: str,
+    sheet: str,
+    first_row: int,
+    warnings: list[str] | None,
+    build: Callable[[dict[str, Any], str, int, list[Problem]], Any],
+) -> tuple[Any, ...]:
+    problems: list[Problem] = []
+    mapped = _map_header(header, kind, sheet, first_row - 1, problems, warnings)
+    header_ok = not problems  # cells are still checked, rows are built only under a valid header
+    out = []
+    names: dict[str, str] = {}
+    for r, row in enumerate(rows):
+        row_no = first_row + r
+        row = list(row)
+        if _skipped_row(row):
+            continue
+        values: dict[str, Any] = {}
+        row_ok = True
+        for m in mapped:
+            raw = row[m.index] if m.index < len(row) else None
+            place = f"{sheet}!{column_letter(m.index)}{row_no}"
+            col = m.column
+            if _blank(raw):
+                if col.required:
+                    problems.append(Problem(place, "an empty cell", f"a value for {m.header}", "required"))
+                    row_ok = False
+                continue
+            if col.dimension is None:
+                values[col.field] = str(raw).strip()
+                continue
+            x = _as_number(raw)
+            unit = split_header(m.header)[1] or "-"
+            if x is None:
+                problems.append(Problem(place, repr(raw), f"a number in {unit}", "text in a number cell"))
+                row_ok = False
+                continue
+            bad = (
+                (col.rule == "positive" and not x > 0)
+                or (col.rule == "nonnegative" and x < 0)
+                or (col.rule == "fraction" and not 0 < x * m.factor <= 1)
+            )
+            if bad:
+                what = "negative inertia" if col.field in ("J_m_kg_m2", "J_in_kg_m2") else "out of range"
+                problems.append(Problem(place, repr(raw), f"a number {_RULE_TEXT[col.rule]} in {unit}", what))
+                row_ok = False
+                continue
+            values[col.field] = x * m.factor
+        if "name" in values:
+            key = values["name"] if kind != "inverters" else f"{values['name']}@{values.get('f_s_hz')}"
+            name_col = next(m.index for m in mapped if m.column.field == "name")
+            name_place = f"{sheet}!{column_letter(name_col)}{row_no}"
+            if key in names:
+                what = "name" if kind != "inverters" else "module and switching frequency"
+                problems.append(Problem(name_place, values["name"], f"a unique {what}", f"already in {names[key]}"))
+                continue
+            names[key] = name_place
+        if not row_ok or not header_ok or "name" not in values:
+            continue
+        n_problems = len(problems)
+        item = build(values, sheet, row_no, problems)
+        if len(problems) == n_problems:
+            out.append(item)
+    if problems:
+        raise InputError(problems)
+    return tuple(out)
+
+
+def _build_motor(values: dict[str, Any], sheet: str, row_no: int, problems: list[Problem]) -> MotorSpec:
+    if ("M_2_nm" in values) != ("omega_2_rad_s" in values):
+        problems.append(
+            Problem(f"{sheet}!{row_no}:{row_no}", "only one of M_2, n_2", "both M_2 and n_2, or neither", "sec. 3.4.3")
+        )
+    values.setdefault("source", "")
+    return MotorSpec(**values)
+
+
+def _build_gearbox(values: dict[str, Any], sheet: str, row_no: int, problems: list[Problem]) -> GearboxSpec:
+    name = values["name"]
+    flipped = name.lower().replace(" ", "").endswith("(flip)")
+    values.setdefault("source", "")
+    return GearboxSpec(flipped=flipped, **values)
+
+
+def _build_inverter(values: dict[str, Any], sheet: str, row_no: int, problems: list[Problem]) -> InverterSpec:
+    values.setdefault("source", "")
+    values.setdefault("I_max_a", None)
+    return InverterSpec(**values)
+
+
+def motors_from_table(
+    header: list[str],
+    rows: list[list],
+    sheet: str,
+    first_row: int = 2,
+    warnings: list[str] | None = None,
+) -> tuple[MotorSpec, ...]:
+    """Motors from a table with the intake ``Motors`` columns (units in the header).
+
+    Parameters
+    ----------
+    header : list of str
+        Header cells, e.g. ``["Name", "M_0 [N m]", ..., "J_m [kg cm^2]"]``. ``R_ph`` (per
+        phase, star) is accepted instead of ``R_pp`` and doubled; pre-fitted ``k_t1, k_t2,
+        k_f1, k_f2`` are used as given.
+    rows : list of list
+        Data rows (cells: numbers, numeric strings, text, None).
+    sheet : str
+        Sheet (or file) name used in problem places, ``"Motors"`` -> ``"Motors!D5"``.
+    first_row : int
+        Spreadsheet row number of ``rows[0]`` (the header is ``first_row - 1``).
+    warnings : list of str, optional
+        Receives a message for each unknown column (ignored).
+
+    Returns
+    -------
+    tuple of MotorSpec
+        SI values; None where a cell is blank.
+
+    Raises
+    ------
+    InputError
+        With every problem of the table (missing unit, wrong dimension, text in a number
+        cell, negative inertia, non-positive ratings, duplicate names, ...).
+    """
+    return _rows(header, rows, "motors", sheet, first_row, warnings, _build_motor)
+
+
+def gearboxes_from_table(
+    header: list[str],
+    rows: list[list],
+    sheet: str,
+    first_row: int = 2,
+    warnings: list[str] | None = None,
+) -> tuple[GearboxSpec, ...]:
+    """Gearboxes from a table with the intake ``Gearboxes`` columns (see ``motors_from_table``).
+
+    ``beta`` is accepted for ``ratio`` and ``J_r`` for ``J_in`` (thesis Table 5.2); a name
+    ending in ``(flip)`` marks a mirrored entry, loaded with ``flipped=True`` and the ratio
+    and input inertia as printed (as mounted).
+    """
+    return _rows(header, rows, "gearboxes", sheet, first_row, warnings, _build_gearbox)
+
+
+def inverters_from_table(
+    header: list[str],
+    rows: list[list],
+    sheet: str,
+    first_row: int = 2,
+    warnings: list[str] | None = None,
+) -> tuple[InverterSpec, ...]:
+    """Inverter rows (one per module and switching frequency) from an ``Inverters`` table.
+
+    ``Module`` is accepted for ``Name``; ``I_max`` may be absent (then no matching, sec. 5.6.1).
+    See ``motors_from_table`` for the parameters.
+    """
+    return _rows(header, rows, "inverters", sheet, first_row, warnings, _build_inverter)
+
+
+FROM_TABLE = {"motors": motors_from_table, "gearboxes": gearboxes_from_table, "inverters": inverters_from_table}
+
+
+# --------------------------------------------------------------------------- files
+def read_table(path: Path, kind: Kind, sheet: str | None = None) -> tuple[list[Any], list[list[Any]], str]:
+    """Header, data rows and the place prefix of a CSV file or of one sheet of an xlsx file.
+
+    For xlsx the sheet is ``sheet``, else the one named after the kind (``Motors``, ...,
+    case-insensitive), else the only sheet. Read with openpyxl in read-only mode.
+    """
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        try:
+            with path.open(newline="", encoding="utf-8-sig") as fh:
+                table = list(csv.reader(fh))
+        except (UnicodeDecodeError, csv.Error) as exc:
+            problem = Problem(str(path), "a file that is not UTF-8 CSV", "a UTF-8 CSV file", str(exc)[:200])
+            raise InputError([problem]) from None
+        label = path.name
+    elif suffix in (".xlsx", ".xlsm"):
+        import openpyxl
+
+        try:
+            wb = openpyxl.load_workbook(path, read_only=True, data_only=True)
+        except Exception as exc:  # openpyxl raises zipfile, KeyError and XML errors for a bad file
+            found = f"a file openpyxl cannot read ({type(exc).__name__})"
+            raise InputError([Problem(str(path), found, "an .xlsx workbook", str(exc)[:200])]) from None
+        try:
+            titles = {ws.title.lower(): ws.title for ws in wb.worksheets}
+            want = (sheet or SHEETS[kind]).lower()
+            if want in titles:
+                title = titles[want]
+            elif sheet is None and len(titles) == 1:
+                title = next(iter(titles.values()))
+            else:
+                raise InputError(
+                    [Problem(str(path), f"sheets {sorted(titles.values())}", f"a sheet {sheet or SHEETS[kind]!r}")]
+                )
+            table = [list(r) for r in wb[title].iter_rows(values_only=True)]
+        finally:
+            wb.close()
+        label = title
+    else:
+        raise InputError([Problem(str(path), path.suffix or "no suffix", "a .csv or .xlsx catalog file")])
+    if not table:
+        raise InputError([Problem(label, "an empty table", "a header row and one row per component")])
+    return list(table[0]), table[1:], label
+
+
+@lru_cache(maxsize=1)
+def _index_cached(folder: str) -> dict[str, Any]:
+    with open(Path(folder) / "index.toml", "rb") as fh:
+        return tomllib.load(fh)
+
+
+def _index() -> dict[str, Any]:
+    return _index_cached(str(bundled_dir()))
+
+
+def bundled(kind: Kind) -> list[str]:
+    """Names of the bundled catalogs of one kind, in index order."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    return [name for name, entry in _index()["catalog"].items() if entry["kind"] == kind]
+
+
+def default_catalog(kind: Kind) -> str:
+    """The bundled catalog used when a project names none (``[defaults]`` of the index)."""
+    return _index()["defaults"][kind]
+
+
+DEFAULT_CATALOGS: dict[str, str] = {
+    "motors": "thesis-elau-sh",
+    "gearboxes": "thesis-bnr-8g",
+    "inverters": "thesis-bnr-8bvi",
+}
+"""The project defaults, as in ``catalogs/index.toml`` (a test keeps the two equal)."""
+
+
+def bundled_provenance(name: str) -> Provenance:
+    """Provenance of a bundled catalog; unverified units are flagged in ``notes``."""
+    entry = _index()["catalog"][name]
+    notes = entry.get("notes", "").strip()
+    if entry.get("units_verified") is False and "UNITS UNKNOWN" not in notes:
+        notes = "UNITS UNKNOWN. " + notes
+    return Provenance(
+        vendor=entry.get("vendor", ""),
+        document=entry.get("document", ""),
+        date=str(entry.get("date", "")),
+        source=entry.get("source", ""),
+        notes=notes,
+    )
+
+
+def _file_provenance(path: Path) -> Provenance:
+    side = path.with_suffix(".toml")
+    if side.is_file():
+        with side.open("rb") as fh:
+            data = tomllib.load(fh)
+        data = data.get("provenance", data)
+        return Provenance(**{k: str(data.get(k, "")) for k in ("vendor", "document", "date", "source", "notes")})
+    return Provenance(source=str(path), notes=f"no provenance file ({side.name}) beside the catalog")
+
+
+def _unknown(ref: str, kind: Kind, found: str, why: str) -> InputError:
+    names = bundled(kind)
+    close = difflib.get_close_matches(ref, names, n=3, cutoff=0.5)
+    hint = f"; did you mean {', '.join(close)}?" if close else ""
+    return InputError(
+        [
+            Problem(
+                PROJECT_KEYS[kind],
+                found,
+                f"a bundled {kind} catalog ({', '.join(names)}), a .csv/.xlsx path, or 'sheet'",
+                why + hint,
+            )
+        ]
+    )
+
+
+def _resolve(ref: str, kind: Kind, base_dir: Path | None) -> tuple[Path, str | None, Provenance, bool]:
+    """(file, sheet, provenance, is_bundled) for a catalog reference."""
+    ref = str(ref).strip()
+    catalogs = _index()["catalog"]
+    if ref in catalogs:
+        entry = catalogs[ref]
+        if entry["kind"] != kind:
+            raise _unknown(ref, kind, repr(ref), f"{ref!r} is a bundled {entry['kind']} catalog, not {kind}")
+        return bundled_dir() / entry["file"], None, bundled_provenance(ref), True
+    if ref.lower() == "sheet":
+        raise _unknown(ref, kind, "'sheet'", "'sheet' means the workbook's own sheet; the workbook reader handles it")
+    file_part, _, sheet = ref.partition("#")
+    path = Path(file_part)
+    looks_like_path = path.suffix.lower() in TABLE_SUFFIXES or "/" in ref or "\\" in ref
+    if not looks_like_path:
+        raise _unknown(ref, kind, repr(ref), f"no bundled {kind} catalog is called {ref!r}")
+    if not path.is_absolute() and base_dir is not None:
+        path = Path(base_dir) / path
+    if not path.is_file():
+        raise InputError([Problem(PROJECT_KEYS[kind], str(path), "an existing .csv or .xlsx file", "no such file")])
+    return path, sheet or None, _file_provenance(path), False
+
+
+@lru_cache(maxsize=32)
+def _load_bundled(kind: Kind, path: str, source: str) -> tuple[Any, ...]:
+    header, rows, label = read_table(Path(path), kind)
+    items = FROM_TABLE[kind](header, rows, label)
+    # rows without their own source address carry the catalog's
+    return tuple(item if item.source else replace(item, source=source) for item in items)
+
+
+def _load(ref: str, kind: Kind, base_dir: Path | None) -> tuple[tuple[Any, ...], Provenance]:
+    path, sheet, provenance, is_bundled = _resolve(ref, kind, base_dir)
+    if is_bundled:
+        return _load_bundled(kind, str(path), provenance.source), provenance
+    header, rows, label = read_table(path, kind, sheet)
+    return FROM_TABLE[kind](header, rows, label), provenance
+
+
+def load_motors(ref: str, base_dir: Path | None = None) -> tuple[tuple[MotorSpec, ...], Provenance]:
+    """Load a motor catalog by bundled name or by path.
+
+    Parameters
+    ----------
+    ref : str
+        A bundled name (``bundled("motors")``), or a ``.csv`` / ``.xlsx`` path (relative
+        paths against ``base_dir``); ``file.xlsx#Sheet`` picks a sheet (default ``Motors``).
+    base_dir : Path, optional
+        Folder relative paths are resolved against (the workbook's folder).
+
+    Returns
+    -------
+    (tuple of MotorSpec, Provenance)
+        A file catalog takes its provenance from ``<file stem>.toml`` beside it, if any.
+
+    Raises
+    ------
+    InputError
+        Unknown name (listing the valid ones), missing file, or problems in the table.
+    """
+    return _load(ref, "motors", base_dir)
+
+
+def load_gearboxes(ref: str, base_dir: Path | None = None) -> tuple[tuple[GearboxSpec, ...], Provenance]:
+    """Load a gearbox catalog by bundled name or by path (see ``load_motors``)."""
+    return _load(ref, "gearboxes", base_dir)
+
+
+def load_inverters(ref: str, base_dir: Path | None = None) -> tuple[tuple[InverterSpec, ...], Provenance]:
+    """Load an inverter catalog by bundled name or by path (see ``load_motors``)."""
+    return _load(ref, "inverters", base_dir)
+
+
+def load_catalogs(
+    motors: str | None = None,
+    gearboxes: str | None = None,
+    inverters: str | None = None,
+    base_dir: Path | None = None,
+) -> Catalogs:
+    """The three catalogs of a project (None: the bundled default), all problems at once."""
+    problems: list[Problem] = []
+    loaded: dict[str, tuple[tuple[Any, ...], Provenance]] = {}
+    for kind, ref in (("motors", motors), ("gearboxes", gearboxes), ("inverters", inverters)):
+        try:
+            loaded[kind] = _load(ref or default_catalog(kind), kind, base_dir)  # type: ignore[arg-type]
+        except InputError as exc:
+            problems.extend(exc.problems)
+    if problems:
+        raise InputError(problems)
+    return Catalogs(
+        motors=loaded["motors"][0],
+        gearboxes=loaded["gearboxes"][0],
+        inverters=loaded["inverters"][0],
+        motor_provenance=loaded["motors"][1],
+        gearbox_provenance=loaded["gearboxes"][1],
+        inverter_provenance=loaded["inverters"][1],
+    )
