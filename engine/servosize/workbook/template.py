@@ -1,0 +1,481 @@
+"""The annotated intake template (``servosize template OUT.xlsx``) and intake-workbook writing.
+
+``write_template(path)`` writes a blank, annotated intake workbook: a README sheet, every
+sheet of the format with its header (units in brackets, a comment on every header cell),
+styled input cells, dropdowns for every option word, and one filled example axis that
+reads cleanly and sizes with the bundled catalogs. ``write_intake(path, content)`` writes
+any intake workbook in the same style; ``workbooks/make_examples.py`` uses it.
+
+Output is deterministic: the zip entries carry a fixed timestamp and the document
+properties fixed dates, so the same content always gives the same bytes (the committed
+``templates/intake-template.xlsx`` is checked against ``write_template`` byte for byte).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import io
+import os
+import re
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from openpyxl import Workbook
+from openpyxl.comments import Comment
+from openpyxl.styles import Alignment, Border, Font, PatternFill, Side
+from openpyxl.utils import get_column_letter
+from openpyxl.worksheet.datavalidation import DataValidation
+from openpyxl.worksheet.worksheet import Worksheet
+
+from servosize import spec
+from servosize.atomic import atomic_write_bytes
+
+__all__ = ["TEMPLATE_CONTENT", "IntakeContent", "intake_bytes", "write_intake", "write_template"]
+
+FIXED_TIME = _dt.datetime(2024, 1, 1, 0, 0, 0)
+_ZIP_TIME = (2024, 1, 1, 0, 0, 0)
+INPUT_ROWS = 60  # styled (and validated) input rows under each header
+_AUTHOR = "servosize"
+
+_HEADER_FILL = PatternFill("solid", fgColor="1F4E78")
+_HEADER_FONT = Font(bold=True, color="FFFFFF")
+_INPUT_FILL = PatternFill("solid", fgColor="FFF2CC")
+_THIN = Side(style="thin", color="BFBFBF")
+_BORDER = Border(left=_THIN, right=_THIN, top=_THIN, bottom=_THIN)
+
+Row = Sequence[object]
+
+
+# Header text and comment of every column, per sheet (the comment is the documentation).
+HEADERS: dict[str, list[tuple[str, str]]] = {
+    "Project": [
+        (
+            "Key",
+            "Setting name: name, objective, efficiency_model, samples, switching_frequency, motor_catalog, "
+            "gearbox_catalog, inverter_catalog, allow_flipped_gearboxes, torque_margin, continuous, "
+            "inertia_ratio_limit. Omitted keys take their defaults.",
+        ),
+        ("Value", "The setting's value: text, a number, or yes/no. Dropdowns list the valid words."),
+        ("Unit", "Unit of a dimensional value: switching_frequency in Hz or kHz; torque_margin in %."),
+    ],
+    "Axes": [
+        ("Axis", "Short unique axis id. The other sheets refer to it (with one axis they may leave it blank)."),
+        ("Cycle time [s]", "Duration of one machine cycle; any time unit in the brackets (s, ms)."),
+        (
+            "Motion of",
+            "end_effector (default): the motion law is the end-effector's. input: the law is the "
+            "gearbox output shaft's (a crank driven round).",
+        ),
+        ("Notes", "Free text, kept as plain text."),
+    ],
+    "Motion": [
+        ("Axis", "Axis id from sheet Axes (blank with one axis)."),
+        ("Law", "dwell, cycloidal, harmonic, poly345, poly4567, modified_trapezoid, modified_sine, trapezoidal."),
+        (
+            "Duration [s]",
+            "Segment duration; the segments of an axis follow each other in row order and must add "
+            "up to its cycle time.",
+        ),
+        ("Stroke", "Signed displacement of the segment, in the Unit column (0 or blank for a dwell)."),
+        ("Unit", "Unit of the stroke: rad, deg, rev (a rotation) or m, mm (a translation)."),
+    ],
+    "MotionPoints": [
+        ("Axis", "Axis id (replaces the Motion rows of that axis)."),
+        (
+            "t [s]",
+            "Sample time in [0, cycle time); a last row at t = cycle time gives the end position "
+            "(net stroke of the cycle).",
+        ),
+        ("p [rad]", "Position; change the unit in the brackets (deg, mm...)."),
+        ("v [rad/s]", "Optional velocity (all rows or none); otherwise from a periodic spline."),
+        ("a [rad/s^2]", "Optional acceleration (all rows or none)."),
+    ],
+    "Load": [
+        ("Axis", "Axis id (blank with one axis)."),
+        (
+            "Kind",
+            "constant: C_p = Value; viscous: -Value*v; coulomb: -Value*sign(v); quadratic: -Value*v*|v|. "
+            "C_p acts ON the end-effector, positive along +p. Rows add.",
+        ),
+        ("Value", "Signed for constant; a coefficient >= 0 for the others."),
+        (
+            "Unit",
+            "N m (rotating end-effector) or N (translating) for constant/coulomb; N m s/rad or N s/m for "
+            "viscous; N m s^2/rad^2 or N s^2/m^2 for quadratic.",
+        ),
+        ("From [s]", "Optional start of the window in the cycle (blank: the cycle start)."),
+        ("To [s]", "Optional end of the window (blank: the cycle end)."),
+    ],
+    "LoadPoints": [
+        ("Axis", "Axis id (blank with one axis)."),
+        ("t [s]", "Sample time in [0, cycle time), increasing."),
+        (
+            "C_p [N m]",
+            "External action on the end-effector, interpolated linearly and periodically; "
+            "N for a translating end-effector.",
+        ),
+    ],
+    "Transmission": [
+        ("Axis", "Axis id (blank with one axis)."),
+        (
+            "Block",
+            "Block number from the motor side, 1..N. The selected gearbox is not listed: it sits "
+            "between the motor and block 1.",
+        ),
+        (
+            "Type",
+            "inertia, gear, belt, pulley, screw, rack_pinion, four_bar, crank_slider, slotted_lever, "
+            "geneva, table, multibody.",
+        ),
+        (
+            "Parameter",
+            "One parameter per row (see README): e.g. J, tau, d_in, lead, l_A, m_B, branch, phase, eta_dir, eta_inv.",
+        ),
+        ("Value", "The parameter's value (a sheet name for table / multibody)."),
+        ("Unit", "Unit of the value: kg m^2, kg cm^2, kg, mm, deg, m/s^2; blank for pure numbers."),
+    ],
+    "Motors": [
+        ("Name", "Motor name (unique)."),
+        ("M_0 [N m]", "Stall torque."),
+        ("I_0 [A]", "Stall current (RMS)."),
+        ("M_n [N m]", "Rated torque."),
+        ("n_n [rpm]", "Rated speed."),
+        ("I_n [A]", "Rated current (RMS)."),
+        ("M_max [N m]", "Peak torque."),
+        ("I_max [A]", "Peak current (RMS)."),
+        ("n_max [rpm]", "Maximum speed."),
+        ("k_t [N m/A]", "Torque constant."),
+        ("R_pp [ohm]", "Phase-to-phase winding resistance (P_Cu = 1.5 R_pp I^2)."),
+        ("J_m [kg cm^2]", "Rotor inertia."),
+        ("M_2 [N m]", "Optional third point of the continuous-duty curve: torque."),
+        ("n_2 [rpm]", "Optional third point of the continuous-duty curve: speed."),
+        ("Price", "Optional price."),
+        ("Inverter", "Optional inverter module name."),
+    ],
+    "Gearboxes": [
+        ("Name", "Gearbox name (unique)."),
+        ("ratio", "beta = input speed / output speed."),
+        ("J_in [kg cm^2]", "Inertia reflected to the input shaft."),
+        ("eta", "Efficiency in (0, 1]."),
+        ("n_in_max [rpm]", "Optional maximum input speed."),
+        ("M_out_max [N m]", "Optional maximum output torque."),
+        ("M_out_n [N m]", "Optional rated output torque."),
+        ("Price", "Optional price."),
+    ],
+    "Inverters": [
+        ("Name", "Inverter module name."),
+        ("I_max [A]", "Current rating (RMS)."),
+        ("f_s [kHz]", "Switching frequency of this row."),
+        ("k_i0 [W]", "Loss coefficient of eq. 3.27: P_inv = k_i0 + k_i1 I + k_i2 I^2."),
+        ("k_i1 [W/A]", "Loss coefficient k_i1."),
+        ("k_i2 [W/A^2]", "Loss coefficient k_i2."),
+    ],
+}
+SHEET_ORDER = (
+    "Project",
+    "Axes",
+    "Motion",
+    "MotionPoints",
+    "Load",
+    "LoadPoints",
+    "Transmission",
+    "Motors",
+    "Gearboxes",
+    "Inverters",
+)
+
+# Dropdowns per sheet: column header -> list of words.
+_DROPDOWNS: dict[str, dict[str, tuple[str, ...]]] = {
+    "Axes": {"Motion of": spec.MOTION_OF},
+    "Motion": {"Law": spec.LAWS},
+    "Load": {"Kind": spec.LOAD_KINDS},
+    "Transmission": {"Type": spec.BLOCK_TYPES},
+}
+_PROJECT_DROPDOWNS: dict[str, tuple[str, ...]] = {
+    "objective": spec.OBJECTIVES,
+    "efficiency_model": spec.EFFICIENCY_MODELS,
+    "allow_flipped_gearboxes": ("yes", "no"),
+    "continuous": ("yes", "no"),
+}
+
+
+@dataclass
+class IntakeContent:
+    """The rows of an intake workbook, one list per sheet (header rows are written for you).
+
+    Attributes
+    ----------
+    project : list of rows
+        ``(key, value, unit)``.
+    axes, motion, motion_points, load, load_points, transmission : list of rows
+        Rows in the column order of ``HEADERS`` for that sheet.
+    headers : dict of str to list of str
+        Optional header overrides per sheet (``{"Motion": [..., "Duration [ms]", ...]}``).
+    extra_sheets : dict of str to (header, rows)
+        More sheets: the sheet of a ``table`` / ``multibody`` block, or ``Motors`` /
+        ``Gearboxes`` / ``Inverters`` catalog sheets with rows.
+    include_empty : bool
+        Also write the sheets without rows (header only), as the template does.
+    readme : str
+        Text of a README sheet (one paragraph per line); none if empty.
+    """
+
+    project: list[Row]
+    axes: list[Row]
+    motion: list[Row] = field(default_factory=list)
+    motion_points: list[Row] = field(default_factory=list)
+    load: list[Row] = field(default_factory=list)
+    load_points: list[Row] = field(default_factory=list)
+    transmission: list[Row] = field(default_factory=list)
+    headers: dict[str, list[str]] = field(default_factory=dict)
+    extra_sheets: dict[str, tuple[list[str], list[Row]]] = field(default_factory=dict)
+    include_empty: bool = False
+    readme: str = ""
+
+
+def _style_header(ws: Worksheet, headers: list[str], comments: dict[str, str]) -> None:
+    for col, text in enumerate(headers, start=1):
+        cell = ws.cell(row=1, column=col, value=text)
+        cell.font = _HEADER_FONT
+        cell.fill = _HEADER_FILL
+        cell.border = _BORDER
+        cell.alignment = Alignment(vertical="center")
+        note = comments.get(text) or comments.get(text.split("[")[0].strip())
+        if note is None:
+            note = f"Column {text}."
+        comment = Comment(note, _AUTHOR)
+        comment.width, comment.height = 320, 120
+        cell.comment = comment
+        ws.column_dimensions[get_column_letter(col)].width = max(12, min(40, len(text) + 6))
+    ws.freeze_panes = "A2"
+
+
+def _write_rows(ws: Worksheet, rows: list[Row], width: int) -> None:
+    for r, row in enumerate(rows, start=2):
+        for col, value in enumerate(row, start=1):
+            cell = ws.cell(row=r, column=col)
+            if isinstance(value, str) and value.startswith("="):
+                cell.value = value
+                cell.data_type = "s"  # user text that looks like a formula stays text
+            else:
+                cell.value = value
+    last = max(len(rows) + 1, INPUT_ROWS + 1)
+    for r in range(2, last + 1):
+        for col in range(1, width + 1):
+            cell = ws.cell(row=r, column=col)
+            cell.fill = _INPUT_FILL
+            cell.border = _BORDER
+
+
+def _list_validation(words: Sequence[str], prompt: str) -> DataValidation:
+    dv = DataValidation(type="list", formula1='"' + ",".join(words) + '"', allow_blank=True)
+    dv.error = "Choose one of: " + ", ".join(words)
+    dv.errorTitle = "servosize"
+    dv.prompt = prompt
+    dv.showErrorMessage = True
+    dv.showInputMessage = True
+    return dv
+
+
+def _dropdowns(ws: Worksheet, name: str, headers: list[str], rows: list[Row]) -> None:
+    last = max(len(rows) + 1, INPUT_ROWS + 1)
+    for header, words in _DROPDOWNS.get(name, {}).items():
+        if header not in headers:
+            continue
+        letter = get_column_letter(headers.index(header) + 1)
+        dv = _list_validation(words, header)
+        ws.add_data_validation(dv)
+        dv.add(f"{letter}2:{letter}{last}")
+    if name == "Project":
+        for r, row in enumerate(rows, start=2):
+            key = str(row[0]) if row else ""
+            if key in _PROJECT_DROPDOWNS:
+                dv = _list_validation(_PROJECT_DROPDOWNS[key], key)
+                ws.add_data_validation(dv)
+                dv.add(f"B{r}")
+
+
+def _readme(ws: Worksheet, text: str) -> None:
+    ws.column_dimensions["A"].width = 120
+    for r, line in enumerate(text.strip("\n").split("\n"), start=1):
+        cell = ws.cell(row=r, column=1, value=line)
+        cell.alignment = Alignment(wrap_text=True, vertical="top")
+        if r == 1:
+            cell.font = Font(bold=True, size=14)
+        elif line.startswith("## "):
+            cell.value = line[3:]
+            cell.font = Font(bold=True)
+
+
+def _build(content: IntakeContent) -> Workbook:
+    wb = Workbook()
+    wb.remove(wb.active)
+    if content.readme:
+        _readme(wb.create_sheet("README"), content.readme)
+    data = {
+        "Project": content.project,
+        "Axes": content.axes,
+        "Motion": content.motion,
+        "MotionPoints": content.motion_points,
+        "Load": content.load,
+        "LoadPoints": content.load_points,
+        "Transmission": content.transmission,
+    }
+    for name in SHEET_ORDER:
+        rows = data.get(name, [])
+        extra = content.extra_sheets.get(name)
+        if extra is not None:
+            headers, rows = list(extra[0]), list(extra[1])
+        else:
+            headers = content.headers.get(name, [h for h, _ in HEADERS[name]])
+        if not rows and not content.include_empty and extra is None:
+            continue
+        ws = wb.create_sheet(name)
+        _style_header(ws, headers, dict(HEADERS[name]))
+        _write_rows(ws, list(rows), len(headers))
+        _dropdowns(ws, name, headers, list(rows))
+    for name, (headers, rows) in content.extra_sheets.items():
+        if name in SHEET_ORDER:
+            continue
+        ws = wb.create_sheet(name)
+        _style_header(ws, list(headers), {})
+        _write_rows(ws, list(rows), len(headers))
+    wb.properties.creator = _AUTHOR
+    wb.properties.created = FIXED_TIME
+    wb.properties.title = str(next((row[1] for row in content.project if row and row[0] == "name"), "intake"))
+    return wb
+
+
+_MODIFIED = re.compile(rb"(<dcterms:modified[^>]*>)[^<]*(</dcterms:modified>)")
+
+
+def _deterministic(raw: bytes) -> bytes:
+    """Rewrite an xlsx with fixed entry timestamps and a fixed modification date."""
+    src = zipfile.ZipFile(io.BytesIO(raw))
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", compression=zipfile.ZIP_DEFLATED) as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "docProps/core.xml":
+                data = _MODIFIED.sub(rb"\g<1>2024-01-01T00:00:00Z\g<2>", data)
+            zi = zipfile.ZipInfo(info.filename, date_time=_ZIP_TIME)
+            zi.compress_type = zipfile.ZIP_DEFLATED
+            zi.external_attr = 0o600 << 16
+            dst.writestr(zi, data)
+    return out.getvalue()
+
+
+def intake_bytes(content: IntakeContent) -> bytes:
+    """The bytes of an intake workbook (deterministic for the same content)."""
+    buf = io.BytesIO()
+    _build(content).save(buf)
+    return _deterministic(buf.getvalue())
+
+
+def write_intake(path: str | os.PathLike[str], content: IntakeContent) -> Path:
+    """Write an intake workbook in the template's style, atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Destination ``.xlsx``; its folder must exist.
+    content : IntakeContent
+        The rows of every sheet.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    return atomic_write_bytes(path, intake_bytes(content))
+
+
+README = """servosize intake workbook (format version 1)
+One workbook describes one project: its servo-axes (motion, load, transmission) and the catalogs to select from. \
+Fill the yellow cells; hover a header for its meaning. Rows whose first cell starts with # and blank rows are ignored.
+## Units
+Dimensional columns carry their unit in brackets (Duration [ms], J_m [kg cm^2]); Project, Motion, Load and \
+Transmission have a Unit column instead. Any unit pint understands with the right dimension is accepted \
+(deg, rad, rev, mm, kg cm^2, rpm, kHz, %). Angles need an angle unit: a blank unit is never radians.
+## Sheets
+Project: Key | Value | Unit. name (required); objective rms_torque | motor_energy | total_energy | peak_torque \
+(default total_energy); efficiency_model output_only | whole_block; samples (default 2000); switching_frequency \
+(default 10 kHz); motor_catalog, gearbox_catalog, inverter_catalog: a bundled name, a file path relative to this \
+workbook, or sheet (the Motors / Gearboxes / Inverters sheet); allow_flipped_gearboxes yes/no; torque_margin in %; \
+continuous yes/no; inertia_ratio_limit (extension, default 10).
+Axes: one row per axis. Motion of: end_effector or input (the law of the gearbox output shaft).
+Motion: segments in row order, durations adding up to the cycle time; each starts and ends at rest.
+MotionPoints: one cycle of samples instead of Motion for an axis.
+Load, LoadPoints: the external action C_p on the end-effector, positive along +p.
+Transmission: one row per block parameter, blocks numbered from the motor side; the selected gearbox sits before \
+block 1 and is not listed.
+## Block parameters (optional ones in brackets; every block but inertia also takes phase, eta_dir, eta_inv)
+inertia: J (kg m^2 on a rotation, kg on a translation). gear: tau or z_in and z_out, [J_in, J_out]. \
+belt: d_in, d_out, [m_belt, J_in, J_out]. pulley: d. screw: lead (mm or mm/rev). rack_pinion: d.
+four_bar: l_A, l_B, l_C, l_D, [m_A..m_C, J_A..J_C, r_A..r_C, gamma_A..gamma_C, branch +1/-1, g].
+crank_slider: l_A, l_B, [h, m_A..m_C, J_A, J_B, r_A, r_B, gamma_A, gamma_B, branch, g].
+slotted_lever: l_A, d, [m_A..m_C, J_A, J_C, r_A, r_C, gamma_A, gamma_C, g]. geneva: slots (>= 3), a, [J_crank, J_wheel].
+table: sheet (columns theta_in [rad], theta_out [unit], [tau, dtau, J, dJ, dV]). \
+multibody: sheet (theta_in, theta_out, C_w1, C_w2, C_acc), omega_1, omega_2, alpha_3.
+## Example
+The filled rows describe one example axis (a rotary index table behind a gear stage); replace them with yours. \
+Reference: M. Meoni, Optimal selection of the motor-reducer unit for servo-axes (Bologna, 2017). \
+Full contract and extensions: docs/intake.md.
+"""
+
+TEMPLATE_CONTENT = IntakeContent(
+    project=[
+        ("name", "Example: rotary index table", None),
+        ("objective", "rms_torque", None),
+        ("efficiency_model", "output_only", None),
+        ("samples", 2000, None),
+        ("switching_frequency", 10, "kHz"),
+        ("motor_catalog", "thesis-elau-sh", None),
+        ("gearbox_catalog", "thesis-bnr-8g", None),
+        ("inverter_catalog", "thesis-bnr-8bvi", None),
+        ("allow_flipped_gearboxes", "yes", None),
+        ("torque_margin", 10, "%"),
+        ("continuous", "yes", None),
+        ("inertia_ratio_limit", 10, None),
+    ],
+    axes=[("index", 0.2, "end_effector", "90 deg index in 100 ms, then a 100 ms dwell")],
+    motion=[("index", "cycloidal", 0.1, 90, "deg"), ("index", "dwell", 0.1, 0, "deg")],
+    load=[("index", "coulomb", 0.5, "N m", None, None)],
+    transmission=[
+        ("index", 1, "gear", "tau", 0.5, None),
+        ("index", 1, "gear", "eta_dir", 0.95, None),
+        ("index", 1, "gear", "eta_inv", 0.95, None),
+        ("index", 2, "inertia", "J", 0.02, "kg m^2"),
+    ],
+    include_empty=True,
+    readme=README,
+)
+
+
+def write_template(path: str | os.PathLike[str]) -> Path:
+    """Write the annotated intake template.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Destination ``.xlsx``; its folder must exist.
+
+    Returns
+    -------
+    Path
+        The written file (``templates/intake-template.xlsx`` is this function's output).
+    """
+    return write_intake(path, TEMPLATE_CONTENT)
+
+
+if __name__ == "__main__":  # regenerate the committed copy: python -m servosize.workbook.template
+    import sys
+
+    target = (
+        Path(sys.argv[1])
+        if len(sys.argv) > 1
+        else Path(__file__).resolve().parents[3] / "templates" / ("intake-template.xlsx")
+    )
+    print(write_template(target))
