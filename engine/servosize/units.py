@@ -39,6 +39,27 @@ class UnitProblem(ValueError):
     """A unit that pint cannot parse or that has the wrong dimension."""
 
 
+_UNIT_CHARS = re.compile(r"^[A-Za-z0-9µΩ°%/*^·²³.,()\s_\-]*$")
+_BIG_POWER = re.compile(r"(\^|\*\*)\s*[-+]?\s*\(?\s*(\d{3,}|\d+\s*(\^|\*\*))")
+_NUMERIC_BASE = re.compile(r"[\d.)]\s*(\^|\*\*)")  # only unit names take exponents: no 9^99, no (..)^2
+MAX_UNIT_CHARS = 40
+
+
+def check_unit_text(text: str) -> None:
+    """Refuse unit texts that could make pint work hard (``9^9^9`` would not terminate).
+
+    Raises
+    ------
+    UnitProblem
+        Longer than ``MAX_UNIT_CHARS``, characters no unit uses, an exponent with three
+        digits or more, a chained exponent, or an exponent on a number or a parenthesis.
+    """
+    if len(text) > MAX_UNIT_CHARS:
+        raise UnitProblem(f"a unit of at most {MAX_UNIT_CHARS} characters")
+    if not _UNIT_CHARS.match(text) or _BIG_POWER.search(text) or _NUMERIC_BASE.search(text):
+        raise UnitProblem(f"'{text[:MAX_UNIT_CHARS]}' is not a unit")
+
+
 def split_header(text: str) -> tuple[str, str | None]:
     """Split ``"J_m [kg cm^2]"`` into ``("J_m", "kg cm^2")``; no brackets gives ``None``."""
     m = _HEADER.match(str(text))
@@ -50,6 +71,7 @@ def split_header(text: str) -> tuple[str, str | None]:
 
 @lru_cache(maxsize=512)
 def _parse(unit: str) -> pint.Quantity:
+    check_unit_text(unit)  # before pint: it evaluates arithmetic, and 9^9^9 never returns
     cleaned = unit.strip().replace("²", "^2").replace("·", " ").replace("Ω", "ohm")
     if cleaned in ("", "-", "1"):
         return ureg.Quantity(1.0)

@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass
 
 from servosize import spec
-from servosize.units import DIMENSIONS, UnitProblem, factor_to_si, ureg
+from servosize.units import DIMENSIONS, MAX_UNIT_CHARS, UnitProblem, check_unit_text, factor_to_si, ureg
 
 # --------------------------------------------------------------------------- dimensions
 # Dimension keys used here; values are pint dimensionality strings (see servosize.units).
@@ -67,27 +67,6 @@ def _angle_only(unit: str) -> bool:
         return False
     items = dict(getattr(q, "unit_items", lambda: ())())
     return bool(items) and all(name in _ANGLE_UNITS for name in items)
-
-
-_UNIT_CHARS = re.compile(r"^[A-Za-z0-9µΩ°%/*^·²³.,()\s_\-]*$")
-_BIG_POWER = re.compile(r"(\^|\*\*)\s*[-+]?\s*\(?\s*(\d{3,}|\d+\s*(\^|\*\*))")
-_NUMERIC_BASE = re.compile(r"[\d.)]\s*(\^|\*\*)")  # only unit names take exponents: no 9^99, no (..)^2
-MAX_UNIT_CHARS = 40
-
-
-def check_unit_text(text: str) -> None:
-    """Refuse unit texts that could make pint work hard (``9^9^9`` would not terminate).
-
-    Raises
-    ------
-    UnitProblem
-        Longer than ``MAX_UNIT_CHARS``, characters no unit uses, an exponent with three
-        digits or more, a chained exponent, or an exponent on a number or a parenthesis.
-    """
-    if len(text) > MAX_UNIT_CHARS:
-        raise UnitProblem(f"a unit of at most {MAX_UNIT_CHARS} characters")
-    if not _UNIT_CHARS.match(text) or _BIG_POWER.search(text) or _NUMERIC_BASE.search(text):
-        raise UnitProblem(f"'{text[:MAX_UNIT_CHARS]}' is not a unit")
 
 
 def unit_factor(unit: str | None, dimension: str) -> float:
