@@ -1,16 +1,31 @@
 """Orchestration: one validated project in, one ProjectOutcome out; one workbook to files.
 
-Picks models and passes data, nothing more (pvlib ``ModelChain``). Work in progress:
-the functions below are being written; their signatures are the contract for ``batch``.
+Picks models and passes data, nothing more (pvlib ``ModelChain``): the physics lives in
+``mechanics``, ``electrical`` and ``selection``; the files are written by ``workbook`` and
+``report``. The gearbox-output load is computed once per axis and shared by every
+selection method; the motors are characterised once per project.
 """
 
 from __future__ import annotations
 
+import time
+import traceback
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
+
+import numpy as np
+
+from servosize import __version__
+from servosize.errors import InputError, ModelError, Problem, ServosizeError
+from servosize.results import AxisOutcome, Curve, Envelope, ProjectOutcome
+from servosize.spec import AxisSpec, ProjectSpec
 
 RunStatus = Literal["ok", "infeasible", "invalid", "error"]
+RESULTS_FORMAT = "servosize-results/1"
+LEADING_CANDIDATES = 5
 
 
 @dataclass(frozen=True)
@@ -35,6 +50,8 @@ class RunReport:
         Wall time. [s]
     best : dict
         Per axis, the best pair and objective value (for batch summaries).
+    timings_s : dict
+        Wall time per stage: read, model, select, write, report. [s]
     """
 
     workbook: str
@@ -44,8 +61,368 @@ class RunReport:
     messages: list[str] = field(default_factory=list)
     seconds: float = 0.0
     best: dict[str, dict] = field(default_factory=dict)
+    timings_s: dict[str, float] = field(default_factory=dict)
 
 
-def run_workbook(path: str | Path, out_dir: str | Path) -> RunReport:
-    """Size one intake workbook and write its result files into ``out_dir``."""
-    raise NotImplementedError("pipeline.run_workbook is being written")
+class _Stopwatch:
+    """Accumulates wall time per named stage."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+
+    @contextmanager
+    def stage(self, name: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - t0
+
+
+# --------------------------------------------------------------------------- sizing
+def size_project(spec: ProjectSpec, watch: _Stopwatch | None = None) -> ProjectOutcome:
+    """Size every axis of a validated project.
+
+    Parameters
+    ----------
+    spec : ProjectSpec
+        The validated intake.
+    watch : _Stopwatch, optional
+        Collects stage timings (``model``, ``select``).
+
+    Returns
+    -------
+    ProjectOutcome
+        ``json`` is the whole results.json document; one AxisOutcome per axis.
+    """
+    from servosize.electrical.motor_model import characterise
+
+    watch = watch or _Stopwatch()
+    settings = spec.settings
+    with watch.stage("model"):
+        motors = [
+            characterise(m, spec.catalogs.inverters, settings.switching_frequency_hz) for m in spec.catalogs.motors
+        ]
+    axes = tuple(_size_axis(spec, axis, motors, watch) for axis in spec.axes)
+    document: dict[str, Any] = {
+        "format": RESULTS_FORMAT,
+        "project": spec.name,
+        "engine": {"name": "servosize", "version": __version__},
+        "settings": _settings_json(spec),
+        "catalogs": _catalogs_json(spec, motors),
+        "warnings": list(spec.warnings),
+        "axes": [a.json for a in axes],
+    }
+    return ProjectOutcome(json=document, axes=axes, timings_s=dict(watch.seconds))
+
+
+def _size_axis(spec: ProjectSpec, axis: AxisSpec, motors: list, watch: _Stopwatch) -> AxisOutcome:
+    """Size one axis; a physical impossibility or a solver failure is an axis ``error``."""
+    from servosize.mechanics.chain import solve_axis
+
+    settings = spec.settings
+    sheet = f"Profiles:{axis.name}"
+    base: dict[str, Any] = {"axis": axis.name, "status": "error", "messages": [], "profiles_sheet": sheet}
+    inputs = describe_inputs(axis)
+    try:
+        with watch.stage("model"):
+            mech = solve_axis(axis, settings.samples, settings.efficiency_model)
+    except ModelError as exc:
+        base["messages"].append(str(exc))
+        base.update(load=None, discrete=[], sweep=[], best=None, continuous=None)
+        return AxisOutcome(json=base, inputs=inputs)
+    load = mech.load
+    base["load"] = load.moments().as_json()
+    try:
+        with watch.stage("select"):
+            return _select(spec, axis, mech, motors, base, inputs)
+    except ServosizeError as exc:
+        base["messages"].append(f"selection failed: {exc}")
+    except Exception as exc:  # an internal failure must not stop the other axes
+        base["messages"].append(f"internal error in selection: {type(exc).__name__}: {exc}")
+        base["traceback"] = traceback.format_exc(limit=8)
+    base.setdefault("discrete", [])
+    base.setdefault("sweep", [])
+    base.setdefault("best", None)
+    base.setdefault("continuous", None)
+    return AxisOutcome(json=base, nodes=mech.nodes, inputs=inputs)
+
+
+def _select(spec: ProjectSpec, axis: AxisSpec, mech: Any, motors: list, base: dict, inputs: dict) -> AxisOutcome:
+    from servosize.selection.discrete import discrete_selection, objective_curve
+    from servosize.selection.sweep import sweep_pairs
+
+    settings = spec.settings
+    load = mech.load
+    messages: list[str] = base["messages"]
+    messages.extend(skipped_analyses_messages(motors))
+
+    discrete = discrete_selection(load, motors, settings)
+    base["discrete"] = [d.as_json() for d in discrete]
+
+    sweep = sweep_pairs(load, motors, list(spec.catalogs.gearboxes), settings)
+    base["sweep"] = sweep.as_json()
+    base["best"] = sweep.best_json()
+    base["status"] = sweep.status
+    messages.extend(getattr(sweep, "messages", []))
+    if sweep.status == "infeasible":
+        base["closest"] = [c if isinstance(c, dict) else c.as_json() for c in sweep.closest]
+
+    continuous_plot = None
+    if settings.continuous:
+        from servosize.selection.continuous import continuous_selection
+
+        try:
+            cont = continuous_selection(load, motors, list(spec.catalogs.gearboxes), settings)
+            base["continuous"] = cont.as_json()
+            continuous_plot = cont.plot
+        except ServosizeError as exc:
+            base["continuous"] = None
+            messages.append(f"continuous selection not run: {exc}")
+    else:
+        base["continuous"] = None
+
+    profiles: dict[str, np.ndarray] = {}
+    envelope = None
+    best_index = getattr(sweep, "best_index", None)
+    if best_index is not None:
+        profiles = sweep.profiles(best_index)
+        best_motor = next(m for m in motors if m.name == base["best"]["motor"])
+        envelope = _envelope(best_motor, profiles)
+
+    curves = _objective_curves(load, motors, discrete, settings.objective, objective_curve)
+    return AxisOutcome(
+        json=base,
+        profiles=profiles,
+        nodes=mech.nodes,
+        objective_curves=curves,
+        envelope=envelope,
+        continuous_plot=continuous_plot,
+        inputs=inputs,
+    )
+
+
+def skipped_analyses_messages(motors: list) -> list[str]:
+    """One message per (analysis, reason) naming the motors it applies to."""
+    groups: dict[tuple[str, str], list[str]] = {}
+    for m in motors:
+        for analysis, why in m.skipped.items():
+            groups.setdefault((analysis, why), []).append(m.name)
+    out = []
+    for (analysis, why), names in groups.items():
+        shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
+        out.append(f"{analysis} skipped for {len(names)} motor(s) ({shown}): {why}")
+    return out
+
+
+def _objective_curves(load, motors, discrete, objective, objective_curve) -> list[Curve]:
+    """Objective against gear ratio for the leading feasible discrete candidates."""
+    key = {"rms_torque": "m_rms_nm", "motor_energy": "e_mot_j", "total_energy": "e_tot_j", "peak_torque": "m_peak_nm"}
+    by_name = {m.name: m for m in motors}
+    ranked = []
+    for d in discrete:
+        j = d.as_json()
+        value = j.get(key[objective])
+        if j.get("feasible") and value is not None:
+            ranked.append((value, j))
+    ranked.sort(key=lambda pair: pair[0])
+    curves = []
+    for _, j in ranked[:LEADING_CANDIDATES]:
+        lo, hi = j["beta_min"], j["beta_max"]
+        betas = np.geomspace(lo * 0.8, hi * 1.25, 80)
+        values = objective_curve(load, by_name[j["motor"]], objective, betas)
+        curves.append(Curve(name=j["motor"], x=betas, y=np.asarray(values), x_label="beta [-]", y_label=objective))
+    return curves
+
+
+def _envelope(motor, profiles: dict[str, np.ndarray]) -> Envelope | None:
+    """The selected motor's envelope with the cycle on it (from the electrical model)."""
+    from servosize.electrical import envelope as env
+
+    speed_col = next((k for k in profiles if k.startswith("omega_m ")), None)
+    torque_col = next((k for k in profiles if k.startswith("M ")), None)
+    if speed_col is None or torque_col is None:
+        return None
+    omega = np.asarray(profiles[speed_col])
+    torque = np.asarray(profiles[torque_col])
+    return env.operating_envelope(motor, omega, torque)
+
+
+# --------------------------------------------------------------------------- describing
+def describe_inputs(axis: AxisSpec) -> dict[str, Any]:
+    """Plain-text description of an axis' inputs for the report (never markup)."""
+    unit = "rad" if axis.coordinate == "angle" else "m"
+    if axis.segments:
+        motion = [
+            {"law": s.law, "duration_s": s.duration_s, "stroke": s.stroke, "unit": unit} for s in axis.segments
+        ]
+    elif axis.motion_points is not None:
+        motion = [{"law": "points", "samples": len(axis.motion_points.t_s), "unit": unit}]
+    else:
+        motion = []
+    chain = [
+        {
+            "block": b.index,
+            "type": b.type,
+            "params": {k: float(v) for k, v in sorted(b.params.items())},
+            "eta_dir": b.eta_dir,
+            "eta_inv": b.eta_inv,
+            "phase": b.phase,
+        }
+        for b in axis.blocks
+    ]
+    loads = [
+        {"kind": t.kind, "value": t.value, "from_s": t.t_from_s, "to_s": t.t_to_s} for t in axis.loads
+    ]
+    if axis.load_points is not None:
+        loads.append({"kind": "points", "samples": len(axis.load_points.t_s)})
+    return {
+        "axis": axis.name,
+        "cycle_time_s": axis.cycle_time_s,
+        "motion_of": axis.motion_of,
+        "coordinate": axis.coordinate,
+        "motion": motion,
+        "chain": chain,
+        "loads": loads,
+        "notes": axis.notes,
+    }
+
+
+def _settings_json(spec: ProjectSpec) -> dict[str, Any]:
+    s = spec.settings
+    return {
+        "objective": s.objective,
+        "efficiency_model": s.efficiency_model,
+        "samples": s.samples,
+        "switching_frequency_hz": s.switching_frequency_hz,
+        "allow_flipped_gearboxes": s.allow_flipped_gearboxes,
+        "torque_margin": s.torque_margin,
+        "continuous": s.continuous,
+        "inertia_ratio_limit": s.inertia_ratio_limit,
+    }
+
+
+def _catalogs_json(spec: ProjectSpec, motors: list) -> dict[str, Any]:
+    c = spec.catalogs
+
+    def prov(p) -> dict[str, str]:
+        return {"vendor": p.vendor, "document": p.document, "date": p.date, "source": p.source, "notes": p.notes}
+
+    return {
+        "motors": {"count": len(c.motors), "provenance": prov(c.motor_provenance)},
+        "gearboxes": {"count": len(c.gearboxes), "provenance": prov(c.gearbox_provenance)},
+        "inverters": {"count": len(c.inverters), "provenance": prov(c.inverter_provenance)},
+        "skipped_analyses": {m.name: dict(m.skipped) for m in motors if m.skipped},
+    }
+
+
+# --------------------------------------------------------------------------- files
+def output_paths(path: Path, out_dir: Path) -> dict[str, Path]:
+    """The result files of one intake workbook (shared/spec/results.md)."""
+    stem = path.stem
+    return {
+        "xlsx": out_dir / f"{stem}.results.xlsx",
+        "pdf": out_dir / f"{stem}.report.pdf",
+        "json": out_dir / f"{stem}.results.json",
+        "errors": out_dir / f"{stem}.errors.json",
+    }
+
+
+def _remove(paths: list[Path]) -> None:
+    for p in paths:
+        try:
+            p.unlink()
+        except FileNotFoundError:
+            pass
+
+
+def run_workbook(path: str | Path, out_dir: str | Path, *, report: bool = True) -> RunReport:
+    """Size one intake workbook and write its result files into ``out_dir``.
+
+    Files appear whole or not at all. A workbook that fails validation writes only
+    ``NAME.errors.json`` (stale result files of an earlier run are removed, so the folder
+    never shows results that do not belong to the current input); a valid one removes a
+    stale ``NAME.errors.json``.
+
+    Parameters
+    ----------
+    path : str or Path
+        Intake workbook.
+    out_dir : str or Path
+        Output folder (created if missing).
+    report : bool
+        Write the PDF report (default True).
+
+    Returns
+    -------
+    RunReport
+    """
+    from servosize.workbook.json_writer import write_errors_json
+    from servosize.workbook.reader import read_workbook
+
+    t0 = time.perf_counter()
+    path = Path(path)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = output_paths(path, out_dir)
+    watch = _Stopwatch()
+    try:
+        with watch.stage("read"):
+            spec = read_workbook(path)
+    except InputError as exc:
+        _remove([paths["xlsx"], paths["pdf"], paths["json"]])
+        write_errors_json(list(exc.problems), paths["errors"], path.name)
+        return RunReport(
+            workbook=path.name,
+            status="invalid",
+            exit_code=2,
+            outputs=[str(paths["errors"])],
+            messages=[str(p) for p in exc.problems],
+            seconds=time.perf_counter() - t0,
+            timings_s=dict(watch.seconds),
+        )
+
+    outcome = size_project(spec, watch)
+    outputs = _write_outputs(outcome, paths, watch, report)
+    _remove([paths["errors"]])
+    statuses = [a.json["status"] for a in outcome.axes]
+    if "error" in statuses:
+        status: RunStatus = "error"
+    elif "infeasible" in statuses:
+        status = "infeasible"
+    else:
+        status = "ok"
+    messages = [f"{a.json['axis']}: {m}" for a in outcome.axes for m in a.json.get("messages", [])]
+    best = {a.json["axis"]: a.json.get("best") for a in outcome.axes}
+    return RunReport(
+        workbook=path.name,
+        status=status,
+        exit_code=1 if status == "error" else 0,
+        outputs=[str(p) for p in outputs],
+        messages=messages,
+        seconds=time.perf_counter() - t0,
+        best=best,
+        timings_s=dict(watch.seconds),
+    )
+
+
+def _write_outputs(outcome: ProjectOutcome, paths: dict[str, Path], watch: _Stopwatch, report: bool) -> list[Path]:
+    from servosize.workbook.json_writer import write_results_json
+    from servosize.workbook.results_writer import write_results_workbook
+
+    with watch.stage("write"):
+        write_results_workbook(outcome, paths["xlsx"])
+        write_results_json(outcome, paths["json"])
+    written = [paths["xlsx"], paths["json"]]
+    if report:
+        from servosize.report import render_report
+
+        with watch.stage("report"):
+            render_report(outcome, paths["pdf"])
+        written.append(paths["pdf"])
+    return written
+
+
+def problems_of(exc: InputError) -> list[Problem]:
+    """The problems of an input error (convenience for the CLI)."""
+    return list(exc.problems)
