@@ -1,0 +1,326 @@
+"""Figures of the design report, drawn with Matplotlib's object API (no pyplot state).
+
+Every function takes plain result objects (``servosize.results``) and returns a
+``matplotlib.figure.Figure`` on an Agg canvas, or ``None`` when the data for it is
+missing. ``figure_bytes`` turns one into PNG or SVG bytes for the report's asset fetcher.
+Speeds are shown in rpm, everything else SI, as in the results workbook.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal
+
+import numpy as np
+from matplotlib import ticker
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from servosize.results import ContinuousPlot, Curve, Envelope
+from servosize.units import split_header
+
+__all__ = [
+    "continuous_figure",
+    "discrete_figure",
+    "efficiency_figure",
+    "envelope_figure",
+    "figure_bytes",
+    "fits_figure",
+    "objective_figure",
+    "profiles_figure",
+]
+
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+WIDTH_IN = 6.7  # fits an A4 page with 18 mm margins
+_C = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#17becf", "#7f7f7f")
+
+
+def _figure(height_in: float, width_in: float = WIDTH_IN, *, left: float = 0.6, right: float = 0.2,
+            bottom: float = 0.45, top: float = 0.15, wspace: float = 0.25, hspace: float = 0.3) -> Figure:
+    """A figure on an Agg canvas with fixed margins in inches (constrained layout doubles the time)."""
+    fig = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=left / width_in, right=1 - right / width_in, bottom=bottom / height_in,
+                        top=1 - top / height_in, wspace=wspace, hspace=hspace)
+    return fig
+
+
+def figure_bytes(fig: Figure, fmt: Literal["png", "svg"] = "png", dpi: int = 110) -> bytes:
+    """Render ``fig`` to PNG (``dpi``) or SVG bytes."""
+    buf = io.BytesIO()
+    meta = {"Software": None} if fmt == "png" else {"Date": None}
+    fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta)
+    fig.clear()
+    return buf.getvalue()
+
+
+def _log_ratio_axis(axis: Any) -> None:
+    """Log scale for a gear-ratio axis with plain labels at 1, 2, 5, 10, ..."""
+    axis.set_major_locator(ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(ticker.NullFormatter())
+
+
+def _finite(a: Any) -> np.ndarray:
+    return np.asarray(a, dtype=float)
+
+
+def _column(profiles: Mapping[str, np.ndarray], unit: str, names: Sequence[str] = ()) -> tuple[str, np.ndarray] | None:
+    parsed = [(h, *split_header(h)) for h in profiles]
+    for want in names:
+        for h, n, u in parsed:
+            if n == want and u == unit:
+                return n, _finite(profiles[h])
+    for h, n, u in parsed:
+        if u == unit:
+            return n, _finite(profiles[h])
+    return None
+
+
+def profiles_figure(profiles: Mapping[str, np.ndarray]) -> Figure | None:
+    """Motor torque, speed, current and powers over one cycle (2 x 2 panels)."""
+    t = _column(profiles, "s", ("t",))
+    if t is None or len(t[1]) == 0:
+        return None
+    t_s = t[1]
+    fig = _figure(4.6, top=0.25, left=0.65, wspace=0.3, hspace=0.35)
+    ax = fig.subplots(2, 2, sharex=True)
+    panels = [
+        (ax[0, 0], _column(profiles, "N m", ("M",)), 1.0, "torque [N m]"),
+        (ax[0, 1], _column(profiles, "rad/s", ("omega_m",)), RAD_S_TO_RPM, "speed [rpm]"),
+        (ax[1, 0], _column(profiles, "A", ("I",)), 1.0, "current [A]"),
+    ]
+    for a, col, factor, label in panels:
+        if col is not None:
+            a.plot(t_s, col[1] * factor, color=_C[0], lw=1.2)
+            a.set_title(col[0], fontsize=9)
+        a.set_ylabel(label, fontsize=8)
+    pa = ax[1, 1]
+    k = 0
+    for h, values in profiles.items():
+        name, unit = split_header(h)
+        if unit == "W":
+            pa.plot(t_s, _finite(values), lw=1.0, color=_C[k % len(_C)], label=name)
+            k += 1
+    pa.set_ylabel("power [W]", fontsize=8)
+    pa.set_title("powers", fontsize=9)
+    if k:
+        pa.legend(fontsize=6, ncols=2, loc="best")
+    for a in ax.flat:
+        a.grid(True, lw=0.3)
+        a.tick_params(labelsize=7)
+    for a in ax[1]:
+        a.set_xlabel("t [s]", fontsize=8)
+    return fig
+
+
+def envelope_figure(env: Envelope | None) -> Figure | None:
+    """Operating cycle, continuous and peak envelope and RMS point in the speed-torque plane."""
+    if env is None:
+        return None
+    fig = _figure(3.4)
+    ax = fig.subplots()
+    w = _finite(env.speed_rad_s) * RAD_S_TO_RPM
+    ws = _finite(env.cycle_speed_rad_s) * RAD_S_TO_RPM
+    ax.plot(ws, _finite(env.cycle_torque_nm), ".", ms=2, color=_C[2], label="operating cycle", rasterized=True)
+    if env.continuous_torque_nm is not None:
+        c = _finite(env.continuous_torque_nm)
+        ax.plot(w, c, color=_C[0], lw=1.4, label="continuous duty (S1)")
+        ax.plot(w, -c, color=_C[0], lw=1.4)
+    if env.peak_torque_nm is not None:
+        p = _finite(env.peak_torque_nm)
+        ax.plot(w, p, color=_C[1], lw=1.4, label="peak torque")
+        ax.plot(w, -p, color=_C[1], lw=1.4)
+    ax.plot([env.rms_speed_rad_s * RAD_S_TO_RPM], [env.rms_torque_nm], "D", ms=7, color=_C[3],
+            markeredgecolor="black", label="RMS point")
+    ax.axhline(0, color="black", lw=0.5)
+    ax.set_xlabel("motor speed omega_m [rpm]", fontsize=8)
+    ax.set_ylabel("motor torque M [N m]", fontsize=8)
+    ax.grid(True, lw=0.3)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=7, loc="upper right")
+    return fig
+
+
+def efficiency_figure(env: Envelope | None) -> Figure | None:
+    """Motor efficiency map (eq. 3.46) as filled contours with the operating points."""
+    if env is None or env.eta_map is None or env.map_speed_rad_s is None or env.map_torque_nm is None:
+        return None
+    eta = _finite(env.eta_map)
+    if not np.isfinite(eta).any():
+        return None
+    fig = _figure(3.4)
+    ax = fig.subplots()
+    W = _finite(env.map_speed_rad_s) * RAD_S_TO_RPM
+    T = _finite(env.map_torque_nm)
+    levels = [0.0, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.93, 0.95, 0.97, 1.0]
+    masked = np.ma.masked_invalid(eta)
+    cs = ax.contourf(W, T, masked, levels=levels, cmap="viridis")
+    ax.contour(W, T, masked, levels=levels[1:-1], colors="white", linewidths=0.4)
+    cb = fig.colorbar(cs, ax=ax)
+    cb.set_label("efficiency [-]", fontsize=8)
+    cb.ax.tick_params(labelsize=7)
+    ax.plot(_finite(env.cycle_speed_rad_s) * RAD_S_TO_RPM, _finite(env.cycle_torque_nm), ".", ms=2, color="#ff4040",
+            label="operating cycle", rasterized=True)
+    ax.set_xlabel("motor speed omega_m [rpm]", fontsize=8)
+    ax.set_ylabel("motor torque M [N m]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=7, loc="upper right")
+    return fig
+
+
+def _pos(v: Any) -> float | None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) and f > 0 else None
+
+
+def discrete_figure(entries: Sequence[Mapping[str, Any]], max_motors: int = 24) -> Figure | None:
+    """Gear-ratio ranges per motor on a log axis, with the optimal ratios (after thesis fig. 4.5).
+
+    A horizontal segment from ``beta_min`` to ``beta_max`` (eq. 4.14) per feasible motor;
+    markers at ``beta_rms`` (eq. 4.13), ``beta_e_mot``, ``beta_e_tot`` and ``beta_peak``.
+    The thesis plots tau_r = 1/beta; this figure plots beta itself.
+    """
+    rows = [e for e in entries if any(_pos(e.get(k)) for k in ("beta_min", "beta_rms", "beta_peak"))][:max_motors]
+    if not rows:
+        return None
+    longest = max(len(str(e.get("motor", "?"))) + (0 if e.get("feasible") else 13) for e in rows)
+    height = 1.3 + 0.24 * len(rows)
+    fig = _figure(height, left=min(3.0, 0.25 + 0.062 * longest), top=0.55, bottom=0.45)
+    ax = fig.subplots()
+    marks = (  # thesis fig. 4.5: blue dot M_rms, green cross linear, black asterisk quadratic E_mot
+        ("beta_rms", "o", _C[0], "beta_rms (min M_rms)"),
+        ("beta_e_mot_linear", "x", _C[2], "beta_e_mot, linear g (min E_mot)"),
+        ("beta_e_mot", "*", "black", "beta_e_mot, quadratic g (min E_mot)"),
+        ("beta_e_tot", "D", "#ff7f0e", "beta_e_tot (min E_tot)"),
+        ("beta_peak", "P", "#9467bd", "beta_peak (min M_peak)"),
+    )
+    used: set[str] = set()
+    for y, e in enumerate(rows):
+        lo, hi = _pos(e.get("beta_min")), _pos(e.get("beta_max"))
+        if lo and hi:
+            ax.plot([lo, hi], [y, y], color="#555555", lw=2, solid_capstyle="butt")
+            ax.plot([lo], [y], ">", color=_C[0], ms=6, label=None if "min" in used else "beta_min")
+            ax.plot([hi], [y], "<", color=_C[1], ms=6, label=None if "max" in used else "beta_max")
+            used |= {"min", "max"}
+        for key, m, colour, label in marks:
+            v = _pos(e.get(key))
+            if v:
+                face = "none" if key == "beta_e_tot" else colour
+                ax.plot([v], [y], m, ms=8 if m == "*" else 6, color=colour, markerfacecolor=face,
+                        label=None if key in used else label)
+                used.add(key)
+    ax.set_xscale("log")
+    _log_ratio_axis(ax.xaxis)
+    ax.set_yticks(range(len(rows)))
+    ax.set_yticklabels([f"{e.get('motor', '?')}{'' if e.get('feasible') else ' (infeasible)'}" for e in rows],
+                       fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel("gear ratio beta = omega_m / omega_l [-] (log scale)", fontsize=8)
+    ax.grid(True, which="both", axis="x", lw=0.3)
+    ax.tick_params(axis="x", labelsize=7)
+    ax.legend(fontsize=6, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncols=3, frameon=False)
+    return fig
+
+
+def continuous_figure(plot: ContinuousPlot | None, value_label: str = "objective") -> Figure | None:
+    """Objective contours over (alpha, beta) with the feasible region, minima and catalog pairs (figs. 5.7-5.11)."""
+    if plot is None:
+        return None
+    value = _finite(plot.value)
+    alpha, beta = _finite(plot.alpha), _finite(plot.beta)
+    if value.shape != (len(beta), len(alpha)) or not np.isfinite(value).any():
+        return None
+    fig = _figure(3.8, top=0.3)
+    ax = fig.subplots()
+    masked = np.ma.masked_invalid(value)
+    cs = ax.contourf(alpha, beta, masked, levels=18, cmap="viridis")
+    ax.contour(alpha, beta, masked, levels=cs.levels, colors="white", linewidths=0.3)
+    cb = fig.colorbar(cs, ax=ax)
+    cb.set_label(value_label, fontsize=8)
+    cb.ax.tick_params(labelsize=7)
+    feasible = np.asarray(plot.feasible, dtype=bool)
+    if feasible.shape == value.shape and not feasible.all():
+        ax.contourf(alpha, beta, (~feasible).astype(float), levels=[0.5, 1.5], colors="none", hatches=["////"])
+        ax.contourf(alpha, beta, (~feasible).astype(float), levels=[0.5, 1.5], colors=["#ffffff"], alpha=0.45)
+        if feasible.any():
+            ax.contour(alpha, beta, feasible.astype(float), levels=[0.5], colors="#d62728", linewidths=1.2)
+    if plot.catalog_points:
+        pts = np.asarray(plot.catalog_points, dtype=float)
+        ax.plot(pts[:, 0], pts[:, 1], "o", ms=2.5, color="black", label="catalog pairs")
+    if plot.minima:
+        mins = np.asarray([m[:2] for m in plot.minima], dtype=float)
+        ax.plot(mins[:, 0], mins[:, 1], "x", ms=8, mew=2, color="#ff7f0e", label="local minima")
+    if plot.optimum is not None:
+        ax.plot([plot.optimum[0]], [plot.optimum[1]], "*", ms=14, color="#ff2020", markeredgecolor="black",
+                label="optimum")
+    if (beta > 0).all():
+        ax.set_yscale("log")
+        _log_ratio_axis(ax.yaxis)
+    ax.set_xlabel("motor size index alpha [-]", fontsize=8)
+    ax.set_ylabel("gear ratio beta [-]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
+    ax.set_title("hatched: infeasible; red line: feasible boundary", fontsize=8)
+    return fig
+
+
+def fits_figure(fits: Sequence[Curve], points: Sequence[Curve]) -> Figure | None:
+    """Catalog parameter fits against the catalog points (figs. 5.1, 5.3), one panel per fit."""
+    if not fits and not points:
+        return None
+    n = max(len(fits), len(points))
+    cols = min(n, 3)
+    rows = -(-n // cols)
+    fig = _figure(2.3 * rows, left=0.7, wspace=0.45, hspace=0.45)
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for k in range(n):
+        ax = axes[k]
+        if k < len(fits):
+            f = fits[k]
+            ax.plot(_finite(f.x), _finite(f.y), color=_C[0], lw=1.2, label=f.name)
+            ax.set_xlabel(f.x_label, fontsize=7)
+            ax.set_ylabel(f.y_label, fontsize=7)
+        if k < len(points):
+            p = points[k]
+            ax.plot(_finite(p.x), _finite(p.y), "o", ms=3.5, color=_C[1], label=p.name)
+            if not ax.get_xlabel():
+                ax.set_xlabel(p.x_label, fontsize=7)
+                ax.set_ylabel(p.y_label, fontsize=7)
+        ax.grid(True, lw=0.3)
+        ax.tick_params(labelsize=6)
+        ax.legend(fontsize=6)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig
+
+
+def objective_figure(curves: Sequence[Curve], y_label: str = "objective") -> Figure | None:
+    """Objective against gear ratio for the leading candidates (log beta)."""
+    if not curves:
+        return None
+    fig = _figure(3.0)
+    ax = fig.subplots()
+    log_ok = True
+    for k, c in enumerate(curves):
+        x, y = _finite(c.x), _finite(c.y)
+        log_ok &= bool(x.size and (x[np.isfinite(x)] > 0).all())
+        ax.plot(x, y, color=_C[k % len(_C)], lw=1.3, label=c.name)
+        i = int(np.nanargmin(y)) if np.isfinite(y).any() else None
+        if i is not None:
+            ax.plot([x[i]], [y[i]], "o", ms=4, color=_C[k % len(_C)])
+    if log_ok:
+        ax.set_xscale("log")
+        _log_ratio_axis(ax.xaxis)
+    ax.set_xlabel(curves[0].x_label or "gear ratio beta [-]", fontsize=8)
+    own = curves[0].y_label
+    ax.set_ylabel(own if own and split_header(own)[1] else y_label, fontsize=8)
+    ax.grid(True, which="both", lw=0.3)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=7, loc="upper center")
+    return fig

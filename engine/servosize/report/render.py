@@ -1,0 +1,553 @@
+"""The design-review report ``NAME.report.pdf``: Jinja2 HTML + CSS rendered by WeasyPrint.
+
+Safety: the Jinja2 environment autoescapes everything and uses ``StrictUndefined``; the
+template sees only a view model built here (strings and numbers already formatted), so
+user text (project and axis names, motor names, messages) is always escaped text. The
+WeasyPrint URL fetcher (``AssetFetcher``) serves only the report's own in-memory assets
+(``asset:`` URLs: the CSS, the figures, the optional logo) and refuses everything else
+(``file:``, ``http(s):``, ``data:``...) with ``AssetRefused``, which stops the rendering.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any, Literal
+
+import jinja2
+from markupsafe import Markup
+from weasyprint import HTML
+from weasyprint.urls import URLFetcher, URLFetcherResponse
+
+from servosize import __version__
+from servosize.atomic import atomic_path
+from servosize.report import figures
+from servosize.results import AxisOutcome, ProjectOutcome
+
+__all__ = [
+    "ASSET_SCHEME",
+    "AssetFetcher",
+    "AssetRefused",
+    "ReportTimings",
+    "build_html",
+    "default_templates_dir",
+    "render_report",
+]
+
+ASSET_SCHEME = "asset:"
+_CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+OBJECTIVE_UNITS = {"rms_torque": "N m", "peak_torque": "N m", "motor_energy": "J", "total_energy": "J"}
+OBJECTIVE_NAMES = {
+    "rms_torque": "RMS motor torque",
+    "peak_torque": "peak motor torque",
+    "motor_energy": "motor energy per cycle",
+    "total_energy": "motor + inverter energy per cycle",
+}
+_MIME = {"png": "image/png", "svg": "image/svg+xml", "jpg": "image/jpeg", "jpeg": "image/jpeg", "css": "text/css"}
+
+
+class AssetRefused(ValueError):
+    """The report tried to load something that is not one of its own assets."""
+
+
+class AssetFetcher(URLFetcher):
+    """A WeasyPrint URL fetcher that serves only in-memory ``asset:NAME`` resources.
+
+    Parameters
+    ----------
+    assets : mapping of str to (bytes, mime type)
+        Name (without the ``asset:`` prefix) to content.
+
+    Attributes
+    ----------
+    served : list of str
+        URLs served, in order.
+    refused : list of str
+        URLs refused, in order (any scheme but ``asset:``, or an unknown asset).
+    """
+
+    def __init__(self, assets: Mapping[str, tuple[bytes, str]]):
+        super().__init__(timeout=1, allowed_protocols=("asset",), allow_redirects=False, fail_on_errors=True)
+        self._assets = dict(assets)
+        self.served: list[str] = []
+        self.refused: list[str] = []
+
+    def fetch(self, url: str, headers: Mapping[str, str] | None = None) -> URLFetcherResponse:
+        """Return the asset ``url`` names, or raise ``AssetRefused``."""
+        name = url[len(ASSET_SCHEME):] if url.startswith(ASSET_SCHEME) else None
+        if name is None or name not in self._assets:
+            self.refused.append(url)
+            raise AssetRefused(f"the report loads only its own assets; refused {url[:200]!r}")
+        body, mime = self._assets[name]
+        self.served.append(url)
+        return URLFetcherResponse(url, body=body, headers={"Content-Type": mime})
+
+    def open(self, url: Any, data: Any = None, timeout: Any = None) -> URLFetcherResponse:  # never urllib
+        return self.fetch(url if isinstance(url, str) else getattr(url, "full_url", str(url)))
+
+
+@dataclass
+class ReportTimings:
+    """Where rendering time went. [s]"""
+
+    figures_s: float = 0.0
+    html_s: float = 0.0
+    pdf_s: float = 0.0
+    per_figure_s: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def total_s(self) -> float:
+        return self.figures_s + self.html_s + self.pdf_s
+
+
+def default_templates_dir() -> Path:
+    """The repository's ``templates/`` (``engine/servosize/../../templates``)."""
+    return Path(__file__).resolve().parents[3] / "templates"
+
+
+# ----------------------------------------------------------------------------- formatting
+def _num(value: Any) -> float | None:
+    if value is None or isinstance(value, bool | str):
+        return None
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def fmt(value: Any, digits: int = 4) -> str:
+    """A number with ``digits`` significant digits, ``–`` when missing or not finite."""
+    f = _num(value)
+    if f is None:
+        return "\u2013"
+    if f != 0 and (abs(f) >= 1e7 or abs(f) < 1e-3):
+        return f"{f:.{digits - 1}e}"
+    if abs(f) >= 10**digits:
+        return f"{f:.0f}"
+    return f"{f:.{digits}g}"
+
+
+def _pct(value: Any) -> str:
+    f = _num(value)
+    return "\u2013" if f is None else f"{100 * f:.1f} %"
+
+
+def _yes(value: Any) -> str:
+    return "\u2013" if value is None else ("yes" if value else "no")
+
+
+def _text(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, Mapping):
+        return "; ".join(f"{k}: {v}" for k, v in value.items())
+    if isinstance(value, list | tuple):
+        return ", ".join(str(v) for v in value)
+    return str(value)
+
+
+def _finalize(value: Any) -> Any:
+    """Jinja2 finalize: no control characters reach the HTML (escaping happens after)."""
+    if isinstance(value, Markup):  # already-escaped output of a macro or filter
+        return value
+    return _CONTROL.sub("\ufffd", value) if isinstance(value, str) else value
+
+
+# ----------------------------------------------------------------------------- view model
+class _Figures:
+    """Renders figures into the asset table, timing each."""
+
+    def __init__(self, fmt: Literal["png", "svg"], dpi: int, timings: ReportTimings):
+        self.fmt, self.dpi, self.timings = fmt, dpi, timings
+        self.assets: dict[str, tuple[bytes, str]] = {}
+
+    def add(self, name: str, make: Callable[[], Any], caption: str) -> dict[str, str] | None:
+        t0 = time.perf_counter()
+        fig = make()
+        if fig is None:
+            return None
+        data = figures.figure_bytes(fig, self.fmt, self.dpi)
+        key = f"{name}.{self.fmt}"
+        self.assets[key] = (data, _MIME[self.fmt])
+        dt = time.perf_counter() - t0
+        self.timings.per_figure_s[key] = dt
+        self.timings.figures_s += dt
+        return {"src": ASSET_SCHEME + key, "caption": caption}
+
+
+def _margins_rows(margins: Any) -> list[dict[str, str]]:
+    labels = {"rms_torque": "RMS torque", "peak_torque": "peak torque", "speed": "speed"}
+    if not isinstance(margins, Mapping):
+        return []
+    return [{"name": labels.get(str(k), str(k)), "value": _pct(v)} for k, v in margins.items()]
+
+
+def _ranking(sweep: Sequence[Mapping[str, Any]], limit: int) -> list[dict[str, str]]:
+    feas = sorted((e for e in sweep if e.get("feasible") and _num(e.get("objective")) is not None),
+                  key=lambda e: float(e["objective"]))
+    chosen = feas[:limit]
+    if len(chosen) < limit:  # too few feasible pairs: show the closest infeasible ones too
+        infeas = [e for e in sweep if not e.get("feasible")]
+        infeas.sort(key=lambda e: (len(e.get("violations") or []), _num(e.get("objective")) or math.inf))
+        chosen += infeas[: min(3, limit - len(chosen))]
+    out = []
+    for rank, e in enumerate(chosen, start=1):
+        m = e.get("margins") if isinstance(e.get("margins"), Mapping) else {}
+        out.append(
+            {
+                "rank": str(rank) if e.get("feasible") else "\u2013",
+                "motor": _text(e.get("motor")),
+                "gearbox": _text(e.get("gearbox"))
+                + (" (flipped)" if e.get("flipped") and "flip" not in _text(e.get("gearbox")).casefold() else ""),
+                "beta": fmt(e.get("beta")),
+                "objective": fmt(e.get("objective")),
+                "m_rms": fmt(e.get("m_rms_nm")),
+                "m_peak": fmt(e.get("m_peak_nm")),
+                "rpm": fmt(_num(e.get("omega_m_max_rad_s")) and e["omega_m_max_rad_s"] * figures.RAD_S_TO_RPM),
+                "margin_rms": _pct(m.get("rms_torque")),
+                "margin_peak": _pct(m.get("peak_torque")),
+                "margin_speed": _pct(m.get("speed")),
+                "feasible": _yes(e.get("feasible")),
+                "violations": _text(e.get("violations")) or "\u2013",
+            }
+        )
+    return out
+
+
+_LOAD_ROWS = (
+    ("cycle_time_s", "cycle time t_c", "s"),
+    ("omega_max_rad_s", "max. load speed omega_l", "rad/s"),
+    ("omega_rms_rad_s", "RMS load speed", "rad/s"),
+    ("a_rms_nm", "RMS of A(t) (eq. 4.3)", "N m"),
+    ("omega_dot_rms_rad_s2", "RMS load acceleration", "rad/s^2"),
+    ("a_omega_dot_mean_w_s", "mean of A omega_dot_l", "W/s"),
+    ("nu_w_s", "nu (eq. 4.11)", "W/s"),
+)
+
+
+_SUFFIX_UNITS = (
+    ("_rad_s2", "rad/s^2"), ("_rad_s", "rad/s"), ("_kg_m2", "kg m^2"), ("_nm", "N m"), ("_w_s", "W/s"),
+    ("_hz", "Hz"), ("_s", "s"), ("_j", "J"), ("_w", "W"), ("_a", "A"), ("_m", "m"),
+)
+_INPUT_TITLES = {"motion": "Motion law", "chain": "Transmission chain", "load": "External load",
+                 "loads": "External load"}
+
+
+def _label(key: str) -> str:
+    """``duration_s`` -> ``duration [s]`` (results.json unit suffixes)."""
+    k = str(key)
+    for suffix, unit in _SUFFIX_UNITS:
+        if k.endswith(suffix) and len(k) > len(suffix):
+            return f"{k[: -len(suffix)].replace('_', ' ')} [{unit}]"
+    return k.replace("_", " ")
+
+
+def _cell_text(value: Any) -> str:
+    if isinstance(value, bool) or value is None:
+        return _yes(value) if isinstance(value, bool) else "\u2013"
+    if isinstance(value, int | float):
+        return fmt(value)
+    if isinstance(value, Mapping):
+        return ", ".join(f"{k} = {_cell_text(v)}" for k, v in value.items()) or "\u2013"
+    if isinstance(value, list | tuple):
+        return ", ".join(_cell_text(v) for v in value) or "\u2013"
+    return str(value)
+
+
+def _inputs_view(inputs: Mapping[str, Any]) -> dict[str, Any]:
+    """Axis inputs as key/value facts, tables (lists of records) and text lists."""
+    facts: list[dict[str, str]] = []
+    blocks: list[dict[str, Any]] = []
+    for key, value in inputs.items():
+        if key in ("assumptions", "axis"):
+            continue
+        title = _INPUT_TITLES.get(str(key), _label(key).capitalize())
+        if isinstance(value, list | tuple) and value and all(isinstance(v, Mapping) for v in value):
+            columns: dict[str, None] = {}
+            for v in value:
+                columns.update((str(k), None) for k in v)
+            cols = list(columns)
+            rows = [[_cell_text(v.get(c)) for c in cols] for v in value]
+            blocks.append({"title": title, "columns": [_label(c) for c in cols], "rows": rows, "lines": []})
+        elif isinstance(value, list | tuple):
+            blocks.append({"title": title, "columns": [], "rows": [], "lines": [_cell_text(v) for v in value]})
+        elif isinstance(value, Mapping):
+            blocks.append({"title": title, "columns": [], "rows": [],
+                           "lines": [f"{_label(k)}: {_cell_text(v)}" for k, v in value.items()]})
+        elif value is not None and value != "":
+            if isinstance(value, str) and len(value) > 60:
+                blocks.append({"title": title, "columns": [], "rows": [], "lines": [value]})
+            else:
+                facts.append({"name": _label(key), "value": _cell_text(value)})
+    return {"facts": facts, "blocks": blocks}
+
+
+def _objective_of(j: Mapping[str, Any]) -> str:
+    for block in (j.get("best"), j.get("continuous")):
+        if isinstance(block, Mapping) and block.get("objective"):
+            return str(block["objective"])
+    return ""
+
+
+def _axis_view(
+    a: AxisOutcome, index: int, figs: _Figures, ranking_limit: int, project_objective: str
+) -> dict[str, Any]:
+    j = a.json
+    axis = _text(j.get("axis"))
+    best = j.get("best") if isinstance(j.get("best"), Mapping) else None
+    objective = _objective_of(j) or project_objective  # an infeasible axis has neither block: the project's
+    unit = OBJECTIVE_UNITS.get(objective, "")
+    value_label = f"{objective} [{unit}]" if unit else (objective or "objective")
+    p = f"axis{index}"
+    load = j.get("load") if isinstance(j.get("load"), Mapping) else {}
+    discrete = [e for e in (j.get("discrete") or []) if isinstance(e, Mapping)]
+    sweep = [e for e in (j.get("sweep") or []) if isinstance(e, Mapping)]
+    cont = j.get("continuous") if isinstance(j.get("continuous"), Mapping) else None
+    env = a.envelope
+    plot = a.continuous_plot
+    view: dict[str, Any] = {
+        "id": axis,
+        "anchor": f"axis-{index}",
+        "status": _text(j.get("status")) or "unknown",
+        "messages": [str(m) for m in (j.get("messages") or [])],
+        "assumptions": [str(m) for m in (a.inputs.get("assumptions") or [])] if a.inputs else [],
+        "inputs": _inputs_view(a.inputs or {}),
+        "best": None,
+        "margins": _margins_rows((best or {}).get("margins")),
+        "objective_name": OBJECTIVE_NAMES.get(objective, objective or "objective"),
+        "objective_key": objective or "\u2013",
+        "objective_unit": unit or "\u2013",
+        "load": [{"name": n, "value": fmt(load.get(k)), "unit": u} for k, n, u in _LOAD_ROWS if k in load]
+        + [{"name": _label(k).split(" [")[0], "value": _cell_text(v), "unit": _label(k).partition("[")[2].rstrip("]")}
+           for k, v in load.items() if k not in {r[0] for r in _LOAD_ROWS}],
+        "discrete": [
+            {
+                "motor": _text(e.get("motor")),
+                "feasible": _yes(e.get("feasible")),
+                "beta_min": fmt(e.get("beta_min")),
+                "beta_max": fmt(e.get("beta_max")),
+                "beta_rms": fmt(e.get("beta_rms")),
+                "m_rms": fmt(e.get("m_rms_nm")),
+                "beta_e_mot": fmt(e.get("beta_e_mot")),
+                "e_mot": fmt(e.get("e_mot_j")),
+                "beta_e_tot": fmt(e.get("beta_e_tot")),
+                "e_tot": fmt(e.get("e_tot_j")),
+                "beta_peak": fmt(e.get("beta_peak")),
+                "m_peak": fmt(e.get("m_peak_nm")),
+                "skipped": _text(e.get("skipped")),
+            }
+            for e in discrete
+        ],
+        "sweep_count": len(sweep),
+        "sweep_feasible": sum(1 for e in sweep if e.get("feasible")),
+        "ranking": _ranking(sweep, ranking_limit),
+        "continuous": None,
+        "figures": {},
+    }
+    if best is not None:
+        view["best"] = {
+            "motor": _text(best.get("motor")),
+            "gearbox": _text(best.get("gearbox")),
+            "beta": fmt(best.get("beta")),
+            "value": fmt(best.get("value")),
+        }
+    if cont is not None:
+        sol = cont.get("solver") if isinstance(cont.get("solver"), Mapping) else {}
+        points = []
+        if isinstance(cont.get("optimum"), Mapping):
+            points.append(("optimum", cont["optimum"]))
+        points += [(f"local minimum {k}", m) for k, m in enumerate(cont.get("local_minima") or [], 1)]
+        view["continuous"] = {
+            "objective": OBJECTIVE_NAMES.get(str(cont.get("objective")), _text(cont.get("objective"))),
+            "points": [{"entry": n, "alpha": fmt(m.get("alpha")), "beta": fmt(m.get("beta")),
+                        "value": fmt(m.get("value"))} for n, m in points if isinstance(m, Mapping)],
+            "nearest": [{"motor": _text(m.get("motor")), "gearbox": _text(m.get("gearbox")),
+                         "feasible": _yes(m.get("feasible")), "value": fmt(m.get("value"))}
+                        for m in (cont.get("nearest") or []) if isinstance(m, Mapping)],
+            "solver": (
+                f"{_text(sol.get('name')) or '?'} {_text(sol.get('version'))} via {_text(sol.get('route')) or '?'}: "
+                f"{_text(sol.get('termination')) or '?'}, {_text(sol.get('starts')) or '?'} start(s), "
+                f"{fmt(sol.get('seconds'), 3)} s"
+            ) if sol else "",
+        }
+    f = view["figures"]
+    f["profiles"] = figs.add(f"{p}-profiles", lambda: figures.profiles_figure(a.profiles),
+                             "Motor torque, speed, current and powers over one cycle (selected pair).")
+    f["envelope"] = figs.add(
+        f"{p}-envelope", lambda: figures.envelope_figure(env),
+        f"Operating cycle and RMS point on the speed-torque envelope of {env.motor}." if env else "")
+    f["efficiency"] = figs.add(f"{p}-efficiency", lambda: figures.efficiency_figure(env),
+                               "Motor efficiency map (eq. 3.46) with the operating points of the cycle.")
+    f["discrete"] = figs.add(
+        f"{p}-discrete", lambda: figures.discrete_figure(discrete),
+        "Feasible gear-ratio range per motor (eq. 4.14) and the optimal ratios of chapter 4 "
+        "(after thesis fig. 4.5, plotted against beta rather than tau_r = 1/beta).")
+    f["objective"] = figs.add(f"{p}-objective", lambda: figures.objective_figure(a.objective_curves, value_label),
+                              "Objective against gear ratio for the leading candidates (dot: minimum).")
+    f["continuous"] = figs.add(
+        f"{p}-continuous", lambda: figures.continuous_figure(plot, value_label),
+        "Continuous selection (chapter 5): objective over motor size index alpha and gear ratio beta, "
+        "feasible region, local minima and the real catalog pairs (after figs. 5.7-5.11).")
+    f["fits"] = figs.add(f"{p}-fits", lambda: figures.fits_figure(plot.fits, plot.fit_points) if plot else None,
+                         "Catalog parameter fits over the size index against the catalog values (figs. 5.1, 5.3).")
+    return view
+
+
+def _catalogs_view(catalogs: Any) -> list[dict[str, str]]:
+    if not isinstance(catalogs, Mapping):
+        return []
+    out = []
+    for kind, c in catalogs.items():
+        if isinstance(c, Mapping) and isinstance(c.get("provenance"), Mapping):
+            p = c["provenance"]
+            out.append({"kind": str(kind), "count": _cell_text(c.get("count")), "vendor": _text(p.get("vendor")),
+                        "document": _text(p.get("document")), "date": _text(p.get("date")),
+                        "source": _text(p.get("source"))})
+    return out
+
+
+def _view(outcome: ProjectOutcome, figs: _Figures, ranking_limit: int, logo_src: str | None) -> dict[str, Any]:
+    doc = outcome.json
+    settings = doc.get("settings") if isinstance(doc.get("settings"), Mapping) else {}
+    project_objective = str(settings.get("objective") or "") or next(
+        (o for o in (_objective_of(a.json) for a in outcome.axes) if o), ""
+    )
+    axes = [_axis_view(a, k, figs, ranking_limit, project_objective) for k, a in enumerate(outcome.axes, start=1)]
+    statuses = [a["status"] for a in axes]
+    overall = "ok" if statuses and all(s == "ok" for s in statuses) else (
+        "error" if "error" in statuses else ("infeasible" if statuses else "empty"))
+    return {
+        "project": _text(doc.get("project")) or "(unnamed project)",
+        "format": _text(doc.get("format")) or "servosize-results/1",
+        "engine": f"servosize {__version__}",
+        "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "status": overall,
+        "messages": [str(m) for key in ("warnings", "messages") if isinstance(doc.get(key), list) for m in doc[key]],
+        "settings": [{"name": _label(k), "value": _cell_text(v)} for k, v in settings.items()],
+        "catalogs": _catalogs_view(doc.get("catalogs")),
+        "axes": axes,
+        "logo": logo_src,
+        "timings": {k: fmt(v, 3) for k, v in outcome.timings_s.items()},
+    }
+
+
+def _environment(templates_dir: Path) -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(templates_dir / "report")),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        finalize=_finalize,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+
+
+def _logo_asset(logo: str | os.PathLike[str] | bytes | None) -> tuple[str, tuple[bytes, str]] | None:
+    if logo is None:
+        return None
+    if isinstance(logo, bytes):
+        data = logo
+        kind = "svg" if data.lstrip()[:5] in (b"<?xml", b"<svg ") else ("png" if data[:4] == b"\x89PNG" else "jpg")
+    else:
+        path = Path(logo)
+        kind = path.suffix.lower().lstrip(".")
+        if kind not in ("png", "svg", "jpg", "jpeg"):
+            raise ValueError(f"logo must be a PNG, SVG or JPEG file, not {path.name!r}")
+        data = path.read_bytes()
+    return f"logo.{kind}", (data, _MIME[kind])
+
+
+def build_html(
+    outcome: ProjectOutcome,
+    *,
+    logo: str | os.PathLike[str] | bytes | None = None,
+    templates_dir: str | os.PathLike[str] | None = None,
+    figure_format: Literal["png", "svg"] = "png",
+    dpi: int = 110,
+    ranking_limit: int = 10,
+    timings: ReportTimings | None = None,
+) -> tuple[str, dict[str, tuple[bytes, str]]]:
+    """The report's HTML and its assets (figures, CSS, logo), without making the PDF.
+
+    Returns
+    -------
+    html : str
+        The rendered template; it references assets only as ``asset:NAME``.
+    assets : dict of str to (bytes, mime type)
+        What ``AssetFetcher`` serves.
+    """
+    timings = timings or ReportTimings()
+    tdir = Path(templates_dir) if templates_dir is not None else default_templates_dir()
+    figs = _Figures(figure_format, dpi, timings)
+    logo_asset = _logo_asset(logo)
+    if logo_asset is not None:
+        figs.assets[logo_asset[0]] = logo_asset[1]
+    view = _view(outcome, figs, ranking_limit, ASSET_SCHEME + logo_asset[0] if logo_asset else None)
+    t0 = time.perf_counter()
+    env = _environment(tdir)
+    html = env.get_template("report.html.j2").render(**view)
+    figs.assets["report.css"] = ((tdir / "report" / "report.css").read_bytes(), _MIME["css"])
+    timings.html_s += time.perf_counter() - t0
+    return html, figs.assets
+
+
+def _html_to_pdf(html: str, fetcher: AssetFetcher, target: str | os.PathLike[str]) -> None:
+    HTML(string=html, base_url=ASSET_SCHEME, url_fetcher=fetcher).write_pdf(target)
+
+
+def render_report(
+    outcome: ProjectOutcome,
+    path: str | os.PathLike[str],
+    *,
+    logo: str | os.PathLike[str] | bytes | None = None,
+    templates_dir: str | os.PathLike[str] | None = None,
+    figure_format: Literal["png", "svg"] = "png",
+    dpi: int = 110,
+    ranking_limit: int = 10,
+) -> ReportTimings:
+    """Render the design-review PDF of ``outcome`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    outcome : ProjectOutcome
+        The sized project.
+    path : str or PathLike
+        Destination ``NAME.report.pdf``.
+    logo : path or bytes, optional
+        A PNG, SVG or JPEG shown on the cover (read here, served from memory).
+    templates_dir : path, optional
+        Folder holding ``report/report.html.j2`` and ``report/report.css``; default the
+        repository's ``templates/`` (``default_templates_dir``).
+    figure_format : {"png", "svg"}
+        How figures are embedded; PNG at ``dpi`` renders faster.
+    dpi : int
+        Resolution of PNG figures.
+    ranking_limit : int
+        Number of feasible candidates listed per axis.
+
+    Returns
+    -------
+    ReportTimings
+        Seconds spent on figures, HTML and PDF.
+
+    Raises
+    ------
+    weasyprint.urls.FatalURLFetchingError
+        If the document asks for anything but its own assets (caused by ``AssetRefused``).
+    """
+    timings = ReportTimings()
+    html, assets = build_html(outcome, logo=logo, templates_dir=templates_dir, figure_format=figure_format, dpi=dpi,
+                              ranking_limit=ranking_limit, timings=timings)
+    fetcher = AssetFetcher(assets)
+    t0 = time.perf_counter()
+    with atomic_path(path) as tmp:
+        _html_to_pdf(html, fetcher, tmp)
+    timings.pdf_s = time.perf_counter() - t0
+    return timings

@@ -1,0 +1,679 @@
+"""The results workbook ``NAME.results.xlsx`` (``shared/spec/results.md``, ``docs/results.md``).
+
+One streaming (write-only) openpyxl workbook: sheets ``Summary``, ``Discrete``,
+``Sweep``, ``Continuous``, then per axis ``Profiles_<axis>``, ``Nodes_<axis>`` and
+``Curves_<axis>`` (envelope and objective curves with their charts). Excel forbids ``:``
+in sheet names, so the contract's ``Profiles:<axis>`` is written ``Profiles_<axis>``; axis
+ids are sanitised deterministically (``axis_sheet_names``) and the mapping is listed in
+``Summary``.
+
+Units: the sheets show SI except speeds, which are in rpm (header ``[rpm]``) because
+engineers read catalogs in rpm; ``results.json`` stays SI. Every cell that carries text
+(names, messages, anything a user typed) is written as a literal string: a text starting
+with ``=`` never becomes a formula.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from copy import copy
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+from zipfile import ZIP_DEFLATED, ZipFile
+
+import numpy as np
+from openpyxl import Workbook
+from openpyxl.cell import WriteOnlyCell
+from openpyxl.cell.cell import ERROR_CODES, ILLEGAL_CHARACTERS_RE
+from openpyxl.styles import Alignment, Font, PatternFill
+from openpyxl.utils import get_column_letter
+from openpyxl.worksheet._write_only import WriteOnlyWorksheet
+from openpyxl.writer.excel import ExcelWriter
+
+from servosize import __version__
+from servosize.atomic import atomic_path
+from servosize.results import AxisOutcome, ProjectOutcome
+from servosize.units import split_header
+from servosize.workbook import charts
+
+__all__ = ["OBJECTIVE_UNITS", "axis_sheet_names", "axis_sheets", "write_results_workbook"]
+
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+MAX_SHEET = 31
+MAX_TEXT = 32767  # Excel's cell text limit
+_FORBIDDEN_SHEET = re.compile(r"[\[\]:*?/\\]")
+_PREFIXES = ("Profiles_", "Nodes_", "Curves_")
+_STUB_LEN = MAX_SHEET - max(len(p) for p in _PREFIXES)
+OBJECTIVE_UNITS = {"rms_torque": "N m", "peak_torque": "N m", "motor_energy": "J", "total_energy": "J"}
+
+_BOLD = Font(bold=True)
+_HEAD_FILL = PatternFill("solid", fgColor="DDE4EE")
+_WRAP = Alignment(wrap_text=True, vertical="top")
+F_RATIO = "0.0000"
+F_TORQUE = "0.000"
+F_ENERGY = "0.00"
+F_RPM = "0"
+F_PCT = "0.0"
+F_GENERAL = "General"
+
+
+# ----------------------------------------------------------------------------- sheet names
+def _clean_text(value: Any) -> str:
+    text = ILLEGAL_CHARACTERS_RE.sub("\ufffd", str(value))
+    return text if len(text) <= MAX_TEXT else text[: MAX_TEXT - 1] + "\u2026"
+
+
+def _stub(axis_id: str) -> str:
+    s = _FORBIDDEN_SHEET.sub("_", ILLEGAL_CHARACTERS_RE.sub("", str(axis_id))).strip().strip("'").strip()
+    return s or "axis"
+
+
+def axis_sheets(axis_ids: Sequence[str]) -> dict[str, dict[str, str]]:
+    """Sheet names per axis: ``{axis: {"profiles": ..., "nodes": ..., "curves": ...}}``.
+
+    Deterministic and unique (Excel compares sheet names case-insensitively): forbidden
+    characters ``[]:*?/\\`` become ``_``, control characters are dropped, leading and
+    trailing apostrophes are stripped, the id is cut to 22 characters so that
+    ``Profiles_<id>`` fits Excel's 31, and a clash gets ``~2``, ``~3``, ... in order of
+    appearance. An empty id becomes ``axis``.
+    """
+    taken: set[str] = set()
+    out: dict[str, dict[str, str]] = {}
+    for axis_id in axis_ids:
+        base = _stub(axis_id)
+        stub = base[:_STUB_LEN]
+        n = 1
+        while stub.casefold() in taken:
+            n += 1
+            tag = f"~{n}"
+            stub = base[: _STUB_LEN - len(tag)] + tag
+        taken.add(stub.casefold())
+        out.setdefault(
+            str(axis_id), {"profiles": f"Profiles_{stub}", "nodes": f"Nodes_{stub}", "curves": f"Curves_{stub}"}
+        )
+    return out
+
+
+def axis_sheet_names(axis_ids: Sequence[str]) -> dict[str, tuple[str, str]]:
+    """``{axis: (profiles sheet, nodes sheet)}`` as written by ``write_results_workbook``."""
+    return {k: (v["profiles"], v["nodes"]) for k, v in axis_sheets(axis_ids).items()}
+
+
+# ----------------------------------------------------------------------------- cells
+class _Sheet:
+    """A write-only sheet with typed cell helpers (text always literal)."""
+
+    def __init__(self, ws: WriteOnlyWorksheet):
+        self.ws = ws
+        self.rows = 0
+        self._formats: dict[str, Any] = {}
+
+    def text(self, value: Any, *, bold: bool = False, wrap: bool = False) -> WriteOnlyCell | str | None:
+        """A literal text cell: a user's ``=...``, ``#N/A`` stays text (never a formula)."""
+        if value is None:
+            return None
+        text = _clean_text(value)
+        if not (bold or wrap or text.startswith("=") or text in ERROR_CODES):
+            return text  # openpyxl stores any other str as a plain (inline) string
+        c = WriteOnlyCell(self.ws, text)
+        c.data_type = "s"
+        if bold:
+            c.font = _BOLD
+            c.fill = _HEAD_FILL
+        if wrap:
+            c.alignment = _WRAP
+        return c
+
+    def num(self, value: Any, fmt: str = F_GENERAL) -> WriteOnlyCell | float | int | None:
+        """A number (None for missing, NaN and infinities) with number format ``fmt``."""
+        f = _number(value)
+        if f is None or fmt == F_GENERAL:
+            return f
+        proto = self._formats.get(fmt)
+        if proto is None:
+            cell = WriteOnlyCell(self.ws, 0.0)
+            cell.number_format = fmt
+            proto = self._formats[fmt] = cell._style
+        c = WriteOnlyCell(self.ws, f)
+        c._style = copy(proto)  # same style as the prototype, without re-registering the format
+        return c
+
+    def append(self, cells: Iterable[Any]) -> None:
+        self.ws.append(list(cells))
+        self.rows += 1
+
+    def header(self, names: Sequence[str]) -> None:
+        self.append(self.text(n, bold=True) for n in names)
+
+    def widths(self, widths: Sequence[float]) -> None:
+        for i, w in enumerate(widths, start=1):
+            self.ws.column_dimensions[get_column_letter(i)].width = w
+
+
+def _number(value: Any) -> float | int | None:
+    if value is None or isinstance(value, str):
+        return None
+    if isinstance(value, bool | np.bool_):
+        return None
+    if isinstance(value, int | np.integer):
+        return int(value)
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def _yes_no(value: Any) -> str | None:
+    if value is None:
+        return None
+    return "yes" if bool(value) else "no"
+
+
+def _flat_text(value: Any) -> str | None:
+    """Readable text for list / dict values (violations, skipped analyses)."""
+    if value is None:
+        return None
+    if isinstance(value, Mapping):
+        return "; ".join(f"{k}: {v}" for k, v in value.items()) or None
+    if isinstance(value, list | tuple):
+        parts = [_flat_text(v) if isinstance(v, Mapping) else str(v) for v in value]
+        return (" | " if any(isinstance(v, Mapping) for v in value) else ", ").join(p or "" for p in parts) or None
+    return str(value)
+
+
+def _margin_pct(entry: Mapping[str, Any] | None, key: str) -> float | None:
+    if not entry:
+        return None
+    margins = entry.get("margins") or {}
+    v = _number(margins.get(key)) if isinstance(margins, Mapping) else None
+    return None if v is None else 100.0 * v
+
+
+# ----------------------------------------------------------------------------- tables
+# (json key, header, kind, number format); kind: text | num | bool | flat | rpm
+_Col = tuple[str, str, str, str]
+
+DISCRETE_COLUMNS: tuple[_Col, ...] = (
+    ("motor", "Motor", "text", ""),
+    ("feasible", "Feasible", "bool", ""),
+    ("epsilon_w_s", "epsilon [W/s]", "num", F_ENERGY),
+    ("beta_min", "beta_min [-]", "num", F_RATIO),
+    ("beta_max", "beta_max [-]", "num", F_RATIO),
+    ("beta_rms", "beta_rms [-]", "num", F_RATIO),
+    ("m_rms_nm", "M_rms [N m]", "num", F_TORQUE),
+    ("beta_e_mot", "beta_e_mot [-]", "num", F_RATIO),
+    ("e_mot_j", "E_mot [J]", "num", F_ENERGY),
+    ("beta_e_mot_linear", "beta_e_mot_linear [-]", "num", F_RATIO),
+    ("e_mot_linear_j", "E_mot_linear [J]", "num", F_ENERGY),
+    ("beta_e_tot", "beta_e_tot [-]", "num", F_RATIO),
+    ("e_tot_j", "E_tot [J]", "num", F_ENERGY),
+    ("beta_peak", "beta_peak [-]", "num", F_RATIO),
+    ("m_peak_nm", "M_peak [N m]", "num", F_TORQUE),
+    ("epsilon_limit_w_s", "epsilon_limit [W/s]", "num", F_ENERGY),
+    ("skipped", "Skipped analyses", "flat", ""),
+    ("messages", "Messages", "flat", ""),
+)
+
+SWEEP_COLUMNS: tuple[_Col, ...] = (
+    ("motor", "Motor", "text", ""),
+    ("gearbox", "Gearbox", "text", ""),
+    ("beta", "beta [-]", "num", F_RATIO),
+    ("flipped", "Flipped", "bool", ""),
+    ("feasible", "Feasible", "bool", ""),
+    ("violations", "Violations", "flat", ""),
+    ("m_rms_nm", "M_rms [N m]", "num", F_TORQUE),
+    ("m_peak_nm", "M_peak [N m]", "num", F_TORQUE),
+    ("omega_m_max_rad_s", "omega_m_max [rpm]", "rpm", F_RPM),
+    ("e_mot_j", "E_mot [J]", "num", F_ENERGY),
+    ("e_tot_j", "E_tot [J]", "num", F_ENERGY),
+)
+
+MARGIN_KEYS = (("rms_torque", "RMS torque margin [%]"), ("peak_torque", "Peak torque margin [%]"),
+               ("speed", "Speed margin [%]"))
+_MARGIN_NAMES = dict(MARGIN_KEYS)
+
+# results.json unit suffix -> (sheet unit, factor); longest suffixes first. Speeds in rpm.
+_SUFFIXES = (
+    ("_rad_s2", "rad/s^2", 1.0), ("_rad_s", "rpm", RAD_S_TO_RPM), ("_kg_m2", "kg m^2", 1.0), ("_w_s", "W/s", 1.0),
+    ("_nm", "N m", 1.0), ("_hz", "Hz", 1.0), ("_s", "s", 1.0), ("_j", "J", 1.0), ("_w", "W", 1.0), ("_a", "A", 1.0),
+)
+
+
+def _extra_column(key: str) -> tuple[str, float]:
+    """Header and factor of an extension key: ``i_rms_a`` -> (``i_rms [A]``, 1)."""
+    for suffix, unit, factor in _SUFFIXES:
+        if key.endswith(suffix) and len(key) > len(suffix):
+            return f"{key[: -len(suffix)]} [{unit}]", factor
+    return key, 1.0
+
+
+def _margin_keys(entries: Iterable[Mapping[str, Any]]) -> list[str]:
+    """Margin names present: the three of the contract first, then any others in order of appearance."""
+    seen: dict[str, None] = {}
+    for e in entries:
+        m = e.get("margins")
+        if isinstance(m, Mapping):
+            seen.update((str(k), None) for k in m)
+    first = [k for k, _ in MARGIN_KEYS if k in seen]
+    return first + [k for k in seen if k not in first]
+
+
+def _margin_header(key: str) -> str:
+    return _MARGIN_NAMES.get(key, f"{key.replace('_', ' ').capitalize()} margin [%]")
+
+
+def _scalar_extras(entries: Iterable[Mapping[str, Any]], known: set[str]) -> list[str]:
+    """Extension keys (not in the contract columns), in order of first appearance."""
+    seen: dict[str, None] = {}
+    for e in entries:
+        for k, v in e.items():
+            if k not in known and k not in seen and (v is None or isinstance(v, str | int | float | bool | list)):
+                seen[k] = None
+    return list(seen)
+
+
+def _cell(sheet: _Sheet, kind: str, value: Any, fmt: str) -> Any:
+    if kind == "text":
+        return sheet.text(value)
+    if kind == "bool":
+        return sheet.text(_yes_no(value))
+    if kind == "flat":
+        return sheet.text(_flat_text(value))
+    if kind == "rpm":
+        v = _number(value)
+        return sheet.num(None if v is None else v * RAD_S_TO_RPM, fmt)
+    if isinstance(value, str):
+        return sheet.text(value)
+    if isinstance(value, list):
+        return sheet.text(_flat_text(value))
+    if isinstance(value, bool):
+        return sheet.text(_yes_no(value))
+    return sheet.num(value, fmt or F_GENERAL)
+
+
+def _finish_table(sheet: _Sheet, ncols: int, header_row: int = 1) -> None:
+    last = get_column_letter(max(ncols, 1))
+    sheet.ws.auto_filter.ref = f"A{header_row}:{last}{max(sheet.rows, header_row)}"
+
+
+def _project_objective(outcome: ProjectOutcome) -> str | None:
+    settings = outcome.json.get("settings")
+    if isinstance(settings, Mapping) and settings.get("objective"):
+        return str(settings["objective"])
+    for a in outcome.axes:
+        for block in (a.json.get("best"), a.json.get("continuous")):
+            if isinstance(block, Mapping) and block.get("objective"):
+                return str(block["objective"])
+    return None
+
+
+def _objective_header(objective: str | None) -> str:
+    if objective is None:
+        return "Objective value"
+    unit = OBJECTIVE_UNITS.get(objective)
+    return f"{objective} [{unit}]" if unit else f"{objective}"
+
+
+def _project_messages(doc: Mapping[str, Any]) -> list[str]:
+    """Project-level warnings: ``warnings`` (pipeline) and ``messages`` (either may be absent)."""
+    out: list[str] = []
+    for key in ("warnings", "messages"):
+        out += [str(m) for m in (doc.get(key) or []) if isinstance(doc.get(key), list)]
+    return out
+
+
+# ----------------------------------------------------------------------------- sheets
+def _write_summary(wb: Workbook, outcome: ProjectOutcome, names: Mapping[str, Mapping[str, str]]) -> None:
+    s = _Sheet(wb.create_sheet("Summary"))
+    doc = outcome.json
+    header = [
+        "Axis", "Status", "Motor", "Gearbox", "beta [-]", "Objective", "Objective value", "Objective unit",
+        *(h for _, h in MARGIN_KEYS), "Profiles sheet", "Nodes sheet", "Curves sheet", "Warnings",
+    ]
+    s.widths([26, 12, 24, 24, 10, 16, 16, 10, 14, 14, 14, 30, 30, 30, 60])
+    s.ws.freeze_panes = "B7"
+    n_axes = len(outcome.axes)
+    s.ws.auto_filter.ref = f"A6:{get_column_letter(len(header))}{6 + max(n_axes, 1)}"
+    s.append([s.text("Project", bold=True), s.text(doc.get("project", ""))])
+    s.append([s.text("Results format", bold=True), s.text(doc.get("format", "servosize-results/1"))])
+    s.append([s.text("Engine", bold=True), s.text(f"servosize {__version__}")])
+    s.append([s.text("Written (UTC)", bold=True), s.text(datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S"))])
+    s.append([s.text("Units", bold=True), s.text("SI, except speeds in rpm; results.json is SI throughout")])
+    s.header(header)
+    for a in outcome.axes:
+        j = a.json
+        axis = str(j.get("axis", ""))
+        best = j.get("best") if isinstance(j.get("best"), Mapping) else None
+        sheet_names = names.get(axis, {})
+        objective = (best or {}).get("objective")
+        s.append(
+            [
+                s.text(axis),
+                s.text(j.get("status", "")),
+                s.text((best or {}).get("motor")),
+                s.text((best or {}).get("gearbox")),
+                s.num((best or {}).get("beta"), F_RATIO),
+                s.text(objective),
+                s.num((best or {}).get("value"), F_ENERGY),
+                s.text(OBJECTIVE_UNITS.get(str(objective))) if objective else None,
+                *(s.num(_margin_pct(best, k), F_PCT) for k, _ in MARGIN_KEYS),
+                s.text(sheet_names.get("profiles")),
+                s.text(sheet_names.get("nodes")),
+                s.text(sheet_names.get("curves")),
+                s.text("; ".join(str(m) for m in j.get("messages") or []) or None),
+            ]
+        )
+    s.append([])
+    s.append([s.text("Scope", bold=True), s.text("Message", bold=True)])
+    for m in _project_messages(doc):
+        s.append([s.text("project"), s.text(m)])
+    for a in outcome.axes:
+        for m in a.json.get("messages") or []:
+            s.append([s.text(a.json.get("axis", "")), s.text(m)])
+    settings = doc.get("settings")
+    if isinstance(settings, Mapping) and settings:
+        s.append([])
+        s.append([s.text("Setting", bold=True), s.text("Value", bold=True)])
+        for k, v in settings.items():
+            shown = _yes_no(v) if isinstance(v, bool) else _flat_text(v)
+            s.append([s.text(k), s.num(v) if _number(v) is not None else s.text(shown)])
+    catalogs = doc.get("catalogs")
+    if isinstance(catalogs, Mapping) and catalogs:
+        s.append([])
+        s.append([s.text(h, bold=True) for h in ("Catalog", "Entries", "Vendor", "Document", "Date", "Source")])
+        for kind, c in catalogs.items():
+            if not isinstance(c, Mapping) or "provenance" not in c:
+                continue
+            p = c.get("provenance") or {}
+            s.append([s.text(kind), s.num(c.get("count")), s.text(p.get("vendor")), s.text(p.get("document")),
+                      s.text(p.get("date")), s.text(p.get("source"))])
+
+
+def _write_entries(
+    wb: Workbook, title: str, outcome: ProjectOutcome, key: str, columns: Sequence[_Col], *, objective: bool
+) -> None:
+    s = _Sheet(wb.create_sheet(title))
+    entries = [(a.json.get("axis", ""), e) for a in outcome.axes for e in (a.json.get(key) or [])]
+    known = {c[0] for c in columns} | {"objective", "margins", "rank"}
+    extras = _scalar_extras((e for _, e in entries), known)
+    extra_cols = [_extra_column(k) for k in extras]
+    margins = _margin_keys(e for _, e in entries)
+    header = ["Axis", *(c[1] for c in columns)]
+    if objective:
+        header += ["Rank", _objective_header(_project_objective(outcome))]
+    header += [_margin_header(k) for k in margins]
+    header += [h for h, _ in extra_cols]
+    s.widths([18] + [22 if c[2] in ("text", "flat") else 13 for c in columns] + [12] * (len(header) - len(columns) - 1))
+    s.ws.freeze_panes = "B2"
+    s.rows = 1 + len(entries)
+    _finish_table(s, len(header))
+    s.rows = 0
+    s.header(header)
+    ranks: dict[int, Any] = {}
+    if objective and any("rank" in e for _, e in entries):  # the engine ranked the pairs: use its ranks
+        ranks = {id(e): e.get("rank") for _, e in entries}
+    elif objective:
+        for a in outcome.axes:
+            feas = [e for e in (a.json.get(key) or []) if e.get("feasible") and _number(e.get("objective")) is not None]
+            for r, e in enumerate(sorted(feas, key=lambda e: float(e["objective"])), start=1):
+                ranks[id(e)] = r
+    for axis, e in entries:
+        row = [s.text(axis)]
+        row += [_cell(s, kind, e.get(k), fmt) for k, _, kind, fmt in columns]
+        if objective:
+            row += [s.num(ranks.get(id(e))), s.num(e.get("objective"), F_ENERGY)]
+        row += [s.num(_margin_pct(e, k), F_PCT) for k in margins]
+        for k, (_, factor) in zip(extras, extra_cols, strict=True):
+            v = e.get(k)
+            row.append(s.num(v * factor) if factor != 1.0 and _number(v) is not None else _cell(s, "", v, F_GENERAL))
+        s.append(row)
+
+
+def _write_continuous(wb: Workbook, outcome: ProjectOutcome) -> None:
+    s = _Sheet(wb.create_sheet("Continuous"))
+    header = ["Axis", "Objective", "Entry", "Motor", "Gearbox", "Feasible", "alpha [-]", "beta [-]", "Value",
+              "Value unit", "Detail"]
+    rows: list[list[Any]] = []
+    for a in outcome.axes:
+        axis = a.json.get("axis", "")
+        c = a.json.get("continuous")
+        if not isinstance(c, Mapping):
+            rows.append([s.text(axis), None, s.text("not run"), None, None, None, None, None, None, None,
+                         s.text("continuous selection switched off or not applicable")])
+            continue
+        obj = c.get("objective")
+        unit = s.text(OBJECTIVE_UNITS.get(str(obj))) if obj else None
+
+        def point(entry: str, p: Mapping[str, Any] | None, obj: Any = obj, unit: Any = unit, axis: Any = axis) -> None:
+            p = p or {}
+            rows.append([s.text(axis), s.text(obj), s.text(entry), s.text(p.get("motor")), s.text(p.get("gearbox")),
+                         s.text(_yes_no(p.get("feasible"))), s.num(p.get("alpha"), F_RATIO),
+                         s.num(p.get("beta"), F_RATIO), s.num(p.get("value"), F_ENERGY),
+                         unit if p.get("value") is not None else None, None])
+
+        if c.get("optimum") is not None:
+            point("optimum", c.get("optimum"))
+        for k, p in enumerate(c.get("local_minima") or [], start=1):
+            point(f"local minimum {k}", p)
+        for k, p in enumerate(c.get("nearest") or [], start=1):
+            point(f"nearest pair {k}", p)
+        sol = c.get("solver")
+        if isinstance(sol, Mapping):
+            detail = (
+                f"{sol.get('name', '?')} {sol.get('version', '')} ({sol.get('route', '?')}): "
+                f"{sol.get('termination', '?')}, {sol.get('starts', '?')} starts, {_fmt_s(sol.get('seconds'))}"
+            )
+            rows.append([s.text(axis), s.text(obj), s.text("solver"), None, None, None, None, None, None, None,
+                         s.text(detail)])
+    s.widths([18, 16, 18, 24, 24, 10, 11, 11, 12, 10, 60])
+    s.ws.freeze_panes = "B2"
+    s.rows = 1 + len(rows)
+    _finish_table(s, len(header))
+    s.rows = 0
+    s.header(header)
+    for r in rows:
+        s.append(r)
+
+
+def _fmt_s(v: Any) -> str:
+    f = _number(v)
+    return "? s" if f is None else f"{f:.3g} s"
+
+
+def _display_column(header: str, values: np.ndarray) -> tuple[str, np.ndarray]:
+    """SI column -> sheet column: rad/s shown in rpm (header says so)."""
+    name, unit = split_header(header)
+    arr = np.asarray(values, dtype=float)
+    if unit is not None and unit.replace(" ", "") in ("rad/s", "rad*s^-1"):
+        return f"{name} [rpm]", arr * RAD_S_TO_RPM
+    return header, arr
+
+
+def _write_columns(wb: Workbook, title: str, columns: Mapping[str, np.ndarray]) -> tuple[_Sheet, list[str], int]:
+    s = _Sheet(wb.create_sheet(title))
+    cols = [_display_column(h, v) for h, v in columns.items()]
+    n = max((len(v) for _, v in cols), default=0)
+    headers = [h for h, _ in cols]
+    s.widths([max(12, min(24, len(h) + 2)) for h in headers])
+    s.ws.freeze_panes = "B2"
+    s.rows = 1 + n
+    if headers:
+        _finish_table(s, len(headers))
+    s.rows = 0
+    s.header(headers)
+    data = [np.where(np.isfinite(v), v, np.nan) for _, v in cols]
+    fmts = [F_RATIO if split_header(h)[1] == "s" else F_GENERAL for h in headers]
+    for i in range(n):
+        s.append(s.num(d[i], fmts[k]) if i < len(d) else None for k, d in enumerate(data))
+    return s, headers, n
+
+
+def _find(headers: Sequence[str], *, unit: str, names: Sequence[str] = ()) -> int | None:
+    """Index of the first column with ``unit`` (preferring one of ``names``)."""
+    parsed = [split_header(h) for h in headers]
+    for want in names:
+        for k, (n, u) in enumerate(parsed):
+            if n == want and u == unit:
+                return k
+    for k, (_, u) in enumerate(parsed):
+        if u == unit:
+            return k
+    return None
+
+
+def _write_curves(wb: Workbook, title: str, a: AxisOutcome, objective: str | None) -> None:
+    """Envelope, cycle, RMS point and objective-vs-ratio curves, with their charts."""
+    s = _Sheet(wb.create_sheet(title))
+    blocks: list[tuple[list[str], list[np.ndarray], list[str]]] = []  # headers, columns, formats
+    env = a.envelope
+    if env is not None:
+        w = np.asarray(env.speed_rad_s, float) * RAD_S_TO_RPM
+        cols, heads = [w], ["envelope omega [rpm]"]
+        if env.continuous_torque_nm is not None:
+            cols.append(np.asarray(env.continuous_torque_nm, float))
+            heads.append("M_cont [N m]")
+        if env.peak_torque_nm is not None:
+            cols.append(np.asarray(env.peak_torque_nm, float))
+            heads.append("M_max [N m]")
+        blocks.append((heads, cols, [F_RPM] + [F_TORQUE] * (len(cols) - 1)))
+        blocks.append(
+            (["cycle omega_m [rpm]", "cycle M [N m]"],
+             [np.asarray(env.cycle_speed_rad_s, float) * RAD_S_TO_RPM, np.asarray(env.cycle_torque_nm, float)],
+             [F_RPM, F_TORQUE])
+        )
+        blocks.append(
+            (["RMS omega_m [rpm]", "RMS M [N m]"],
+             [np.array([env.rms_speed_rad_s * RAD_S_TO_RPM]), np.array([env.rms_torque_nm])], [F_RPM, F_TORQUE])
+        )
+    for c in a.objective_curves:
+        y_unit = (split_header(c.y_label)[1] if c.y_label else None) or OBJECTIVE_UNITS.get(
+            str(c.y_label) if c.y_label else str(objective)
+        )
+        blocks.append(
+            ([c.x_label or "beta [-]", f"{c.name} [{y_unit}]" if y_unit else c.name],
+             [np.asarray(c.x, float), np.asarray(c.y, float)], [F_RATIO, F_ENERGY])
+        )
+    headers: list[str] = []
+    columns: list[np.ndarray | None] = []
+    formats: list[str] = []
+    starts: list[int] = []
+    for heads, cols, fmts in blocks:
+        if headers:
+            headers.append("")
+            columns.append(None)
+            formats.append(F_GENERAL)
+        starts.append(len(headers) + 1)
+        headers += heads
+        columns += cols
+        formats += fmts
+    s.widths([max(10, min(28, len(h) + 2)) if h else 3 for h in headers])
+    s.ws.freeze_panes = "A2"
+    s.append(s.text(h, bold=True) if h else None for h in headers)
+    n = max((len(c) for c in columns if c is not None), default=0)
+    for i in range(n):
+        s.append(
+            None if c is None or i >= len(c) else s.num(c[i], formats[k]) for k, c in enumerate(columns)
+        )
+    b = 0
+    anchor_col = get_column_letter(len(headers) + 2)
+    row = 1
+    if env is not None:
+        env_block, cyc_block = blocks[0], blocks[1]
+        charts.envelope_chart(
+            s.ws,
+            env_cols=(starts[0], len(env_block[0]), len(env_block[1][0])),
+            cycle_cols=(starts[1], len(cyc_block[1][0])),
+            rms_col=starts[2],
+            title=f"Operating points on the envelope of {env.motor}",
+            anchor=f"{anchor_col}{row}",
+        )
+        row += 20
+        b = 3
+    if a.objective_curves:
+        charts.objective_chart(
+            s.ws,
+            series=[(starts[k], len(blocks[k][1][0])) for k in range(b, len(blocks))],
+            y_title=_objective_header(objective),
+            anchor=f"{anchor_col}{row}",
+        )
+
+
+# ----------------------------------------------------------------------------- entry point
+def write_results_workbook(outcome: ProjectOutcome, path: str | os.PathLike[str]) -> Path:
+    """Write the results workbook of ``outcome`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    outcome : ProjectOutcome
+        The sized project (``outcome.json`` is the results.json document).
+    path : str or PathLike
+        Destination ``NAME.results.xlsx``; its directory must exist.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Notes
+    -----
+    Sheets: ``Summary``, ``Discrete``, ``Sweep``, ``Continuous``, and per axis
+    ``Profiles_<axis>`` (chart: motor torque and speed over the cycle), ``Nodes_<axis>``
+    and ``Curves_<axis>`` (charts: operating points on the speed-torque envelope;
+    objective against gear ratio). Sheet names per axis: ``axis_sheets``.
+    """
+    wb = Workbook(write_only=True)
+    try:
+        _fill(wb, outcome)
+        with atomic_path(path) as tmp, ZipFile(tmp, "w", ZIP_DEFLATED, allowZip64=True) as archive:
+            ExcelWriter(wb, archive).save()
+    except BaseException:
+        _discard(wb)
+        raise
+    return Path(path)
+
+
+def _discard(wb: Workbook) -> None:
+    """Close and delete the streaming sheets' temporary files after a failed write."""
+    for ws in wb.worksheets:
+        if not isinstance(ws, WriteOnlyWorksheet):
+            continue
+        with contextlib.suppress(Exception):
+            if not ws.closed:
+                ws.close()
+        writer = getattr(ws, "_writer", None)
+        if writer is not None:
+            with contextlib.suppress(Exception):
+                writer.cleanup()
+
+
+def _fill(wb: Workbook, outcome: ProjectOutcome) -> None:
+    ids = [str(a.json.get("axis", "")) for a in outcome.axes]
+    names = axis_sheets(ids)
+    objective = _project_objective(outcome)
+    _write_summary(wb, outcome, names)
+    _write_entries(wb, "Discrete", outcome, "discrete", DISCRETE_COLUMNS, objective=False)
+    _write_entries(wb, "Sweep", outcome, "sweep", SWEEP_COLUMNS, objective=True)
+    _write_continuous(wb, outcome)
+    done: set[str] = set()
+    for a, axis_id in zip(outcome.axes, ids, strict=True):
+        if axis_id in done:  # duplicate ids cannot come from a validated workbook; keep the first
+            continue
+        done.add(axis_id)
+        n = names[axis_id]
+        prof, headers, rows = _write_columns(wb, n["profiles"], a.profiles)
+        t = _find(headers, unit="s", names=("t",))
+        m = _find(headers, unit="N m", names=("M",))
+        w = _find(headers, unit="rpm", names=("omega_m",))
+        if rows and t is not None and m is not None:
+            charts.torque_speed_chart(
+                prof.ws, t_col=t + 1, torque_col=m + 1, speed_col=None if w is None else w + 1, rows=rows,
+                anchor=f"{get_column_letter(len(headers) + 2)}2",
+            )
+        _write_columns(wb, n["nodes"], a.nodes)
+        _write_curves(wb, n["curves"], a, objective)

@@ -1,0 +1,96 @@
+"""servosize.atomic: files appear whole or not at all (shared/spec/results.md)."""
+
+from __future__ import annotations
+
+import os
+import stat
+
+import pytest
+
+from outcome_fixtures import make_outcome
+from servosize import atomic
+from servosize.atomic import atomic_open, atomic_path, atomic_write_bytes, atomic_write_text
+from servosize.workbook import results_writer
+
+
+class Boom(RuntimeError):
+    pass
+
+
+def test_failure_mid_write_leaves_no_file_and_no_temp(tmp_path):
+    target = tmp_path / "out.bin"
+    with pytest.raises(Boom), atomic_open(target, "wb") as fh:
+        fh.write(b"x" * 100_000)
+        fh.flush()
+        # the partial data exists only under a hidden temporary name
+        (tmp,) = [p for p in tmp_path.iterdir()]
+        assert tmp.name.startswith(".out.bin.") and tmp.name.endswith(".tmp")
+        assert tmp.stat().st_size == 100_000
+        raise Boom
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failure_keeps_the_previous_file(tmp_path):
+    target = tmp_path / "out.txt"
+    atomic_write_text(target, "old\n")
+    with pytest.raises(Boom), atomic_open(target) as fh:
+        fh.write("new, half")
+        raise Boom
+    assert target.read_text() == "old\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_success_replaces_and_sets_normal_permissions(tmp_path):
+    target = tmp_path / "a.json"
+    atomic_write_bytes(target, b"{}")
+    assert target.read_bytes() == b"{}"
+    mode = stat.S_IMODE(target.stat().st_mode)
+    assert mode == 0o666 & ~atomic._umask()  # not mkstemp's 0o600
+    os.chmod(target, 0o640)
+    atomic_write_bytes(target, b"[]")
+    assert target.read_bytes() == b"[]"
+    assert stat.S_IMODE(target.stat().st_mode) == 0o640
+    assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
+
+
+def test_atomic_path_for_writers_that_want_a_name(tmp_path):
+    target = tmp_path / "r.pdf"
+    with atomic_path(target) as tmp:
+        assert tmp.parent == tmp_path and not target.exists()
+        tmp.write_bytes(b"%PDF-")
+    assert target.read_bytes() == b"%PDF-"
+    with pytest.raises(ValueError):
+        with atomic_open(target, "a"):
+            pass
+    with pytest.raises(FileNotFoundError):
+        with atomic_path(tmp_path / "missing-dir" / "x"):
+            pass
+
+
+def test_workbook_write_failure_leaves_nothing(tmp_path, monkeypatch):
+    """A failure inside the zip write (after two sheets are in the archive) leaves no file, no temp files."""
+    import tempfile
+
+    from openpyxl.writer.excel import ExcelWriter
+
+    real = ExcelWriter.write_worksheet
+    calls = {"n": 0}
+
+    def failing(self, ws):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise Boom("disk full")
+        real(self, ws)
+
+    before = set(os.listdir(tempfile.gettempdir()))
+    monkeypatch.setattr(ExcelWriter, "write_worksheet", failing)
+    target = tmp_path / "p.results.xlsx"
+    with pytest.raises(Boom):
+        results_writer.write_results_workbook(make_outcome(), target)
+    assert calls["n"] == 3
+    assert list(tmp_path.iterdir()) == []
+    leaked = {n for n in set(os.listdir(tempfile.gettempdir())) - before if n.startswith("openpyxl")}
+    assert not leaked
+    monkeypatch.setattr(ExcelWriter, "write_worksheet", real)
+    results_writer.write_results_workbook(make_outcome(), target)
+    assert [p.name for p in tmp_path.iterdir()] == ["p.results.xlsx"]
