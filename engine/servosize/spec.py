@@ -111,13 +111,16 @@ class MotionPoints:
     ``t_s`` is strictly increasing within ``[0, cycle_time)``; the cycle is periodic, so the
     position at ``t = cycle_time`` equals ``p[0]`` plus the net stroke (zero for a closed
     cycle). ``v`` and ``a`` are optional; missing ones come from a periodic spline.
-    Units: [s]; [rad] or [m]; per second; per second squared.
+    ``net_stroke`` is p(t_c) - p(0), the net displacement over one cycle (0 for a closed
+    cycle, 2 pi for a crank turning once). Units: [s]; [rad] or [m]; per second; per
+    second squared; [rad] or [m].
     """
 
     t_s: np.ndarray
     p: np.ndarray
     v: np.ndarray | None = None
     a: np.ndarray | None = None
+    net_stroke: float = 0.0
 
 
 # --------------------------------------------------------------------------- load
