@@ -12,7 +12,7 @@ import time
 import traceback
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -103,17 +103,49 @@ def size_project(spec: ProjectSpec, watch: _Stopwatch | None = None) -> ProjectO
         motors = [
             characterise(m, spec.catalogs.inverters, settings.switching_frequency_hz) for m in spec.catalogs.motors
         ]
+    objective, fallback_note = effective_objective(settings.objective, motors)
+    if objective != settings.objective:
+        spec = replace(spec, settings=replace(settings, objective=objective), warnings=(*spec.warnings, fallback_note))
     axes = tuple(_size_axis(spec, axis, motors, watch) for axis in spec.axes)
+    settings_json = _settings_json(spec)
+    settings_json["objective_requested"] = settings.objective
     document: dict[str, Any] = {
         "format": RESULTS_FORMAT,
         "project": spec.name,
         "engine": {"name": "servosize", "version": __version__},
-        "settings": _settings_json(spec),
+        "settings": settings_json,
         "catalogs": _catalogs_json(spec, motors),
         "warnings": list(spec.warnings),
         "axes": [a.json for a in axes],
     }
     return ProjectOutcome(json=document, axes=axes, timings_s=dict(watch.seconds))
+
+
+# Objectives that need more datasheet data fall back, in this order, to one the catalog serves.
+_FALLBACK = {"total_energy": "motor_energy", "motor_energy": "rms_torque", "peak_torque": "rms_torque"}
+
+
+def effective_objective(requested: str, motors: list) -> tuple[str, str]:
+    """The objective the selection ranks by, and a note when it differs from ``requested``.
+
+    When no catalog motor has the data ``requested`` needs (for example no winding resistance,
+    so no energy, thesis Table 4.2), the selection would rank nothing. A designer then wants
+    the nearest objective the catalog serves, said loudly: total_energy -> motor_energy ->
+    rms_torque. The peak torque needs no extra data and never falls back.
+    """
+    objective = requested
+    while objective != "rms_torque" and objective != "peak_torque":
+        if any(m.supports(objective) for m in motors):
+            break
+        objective = _FALLBACK[objective]
+    if objective == requested:
+        return requested, ""
+    reasons = sorted({m.skipped.get(requested, "") for m in motors} - {""})
+    note = (
+        f"objective {requested} cannot be evaluated for any catalog motor ({'; '.join(reasons)}): "
+        f"candidates are ranked by {objective} instead"
+    )
+    return objective, note
 
 
 def _size_axis(spec: ProjectSpec, axis: AxisSpec, motors: list, watch: _Stopwatch) -> AxisOutcome:
@@ -184,11 +216,10 @@ def _select(spec: ProjectSpec, axis: AxisSpec, mech: Any, motors: list, base: di
 
     profiles: dict[str, np.ndarray] = {}
     envelope = None
-    best_index = getattr(sweep, "best_index", None)
+    best_index = sweep.best
     if best_index is not None:
         profiles = sweep.profiles(best_index)
-        best_motor = next(m for m in motors if m.name == base["best"]["motor"])
-        envelope = _envelope(best_motor, profiles)
+        envelope = _envelope(sweep.motors[sweep.motor_index[best_index]], profiles)
 
     curves = _objective_curves(load, motors, discrete, settings.objective, objective_curve)
     return AxisOutcome(

@@ -1,0 +1,246 @@
+"""Benchmark of the selection routes: exact sweep, discrete method (Pyomo/Ipopt), scipy side by side.
+
+Run: ``.venv/bin/python bench/bench_selection.py [--no-append]``. Prints the figures and appends
+them to ``bench/RESULTS.md`` (section "Selection").
+
+- sweep: 200 motors x 100 gearboxes x 2000 samples (target <= 2 s), without and with the
+  flipped variants (sec. 5.2.1, then 200 x 200 mounted gearboxes);
+- discrete: the 17 motors of thesis Table 4.2 (with a made-up winding resistance and an
+  inverter so that every objective runs), all objectives, solver time included (target <= 1 s);
+- the same discrete problems with ``scipy.optimize.minimize_scalar`` (bounded Brent from the same
+  coarse-grid bracket), time ratio and agreement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime as dt
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from conftest import inertia_cycloidal_load  # noqa: E402
+from servosize.electrical import RPM, InverterModel, MotorModel  # noqa: E402
+from servosize.mechanics.gearbox_load import GearboxLoad  # noqa: E402
+from servosize.selection import discrete as dm  # noqa: E402
+from servosize.selection.discrete import discrete_selection, objective_curve  # noqa: E402
+from servosize.selection.solver import get_solver  # noqa: E402
+from servosize.selection.sweep import sweep_pairs  # noqa: E402
+from servosize.spec import GearboxSpec, Settings  # noqa: E402
+
+THESIS = Path("/work/shared/data/thesis/elau-sh-motors.csv")
+INV = InverterModel("inv", I_max_a=40.0, f_s_hz=10e3, k_i0_w=5.0, k_i1_w_a=1.2, k_i2_w_a2=0.3)
+
+
+def case_load(samples: int = 2000) -> GearboxLoad:
+    """Sec. 4.3.4's moments (nu = 8.2e4 W/s, J_L = 1.247e-3 kg m^2) plus friction and a sine torque."""
+    unit = inertia_cycloidal_load(1.247e-3, 1.0, 0.06, 0.12, samples)
+    base = inertia_cycloidal_load(1.247e-3, float(np.sqrt(8.2e4 / unit.moments().nu_w_s)), 0.06, 0.12, samples)
+    A = base.A + 0.02 * base.omega_l + 0.8 * np.sin(2 * np.pi * base.t_s / 0.12) + 0.3
+    return GearboxLoad(base.t_s, base.cycle_time_s, base.theta_l, base.omega_l, base.omega_dot_l, A)
+
+
+def thesis_motors() -> list[MotorModel]:
+    out = []
+    with THESIS.open() as fh:
+        for r in csv.DictReader(fh):
+            M_n = float(r["M_n [N m]"])
+            k1, kf1 = float(r["k_t1 [N m/A]"]), float(r["k_f1 [W/rpm]"]) / RPM
+            out.append(
+                MotorModel(
+                    name=r["Index"],
+                    J_m_kg_m2=float(r["J_m [kg cm^2]"]) * 1e-4,
+                    M_n_nm=M_n,
+                    k_t_nm_a=k1,
+                    k_t1=k1,
+                    k_t2=float(r["k_t2 [N m/A^2]"]),
+                    R_pp_ohm=8.0 / M_n,
+                    k_f1=kf1,
+                    k_f2=0.0,
+                    k_f1_linear=kf1,
+                    k_f2_linear=0.0,
+                    inverter=INV,
+                )
+            )
+    return out
+
+
+def synthetic_catalogs(n_motors: int, n_gearboxes: int) -> tuple[list[MotorModel], list[GearboxSpec]]:
+    rng = np.random.default_rng(7)
+    M_n = np.geomspace(0.3, 60.0, n_motors)
+    motors = [
+        MotorModel(
+            name=f"m{i}",
+            J_m_kg_m2=float(1.3e-5 * m**1.45 * rng.uniform(0.8, 1.2)),
+            M_n_nm=float(m),
+            M_max_nm=float(3.2 * m),
+            omega_max_rad_s=float(6000 * RPM if m < 10 else 3000 * RPM),
+            k_t1=float(0.6 + 0.05 * m),
+            k_t2=float(-0.002 * rng.uniform(0.5, 1.5)),
+            R_pp_ohm=float(8.0 / m),
+            k_f1=float(1e-3 * m),
+            k_f2=float(1e-7 * m),
+            inverter=INV,
+        )
+        for i, m in enumerate(M_n)
+    ]
+    ratios = np.geomspace(1.0, 30.0, n_gearboxes)
+    gearboxes = [
+        GearboxSpec(
+            f"g{k}",
+            float(r),
+            J_in_kg_m2=float(2e-5 / np.sqrt(r)),
+            eta=0.97 if r < 10 else 0.94,
+            n_in_max_rad_s=float(6000 * RPM),
+            M_out_max_nm=200.0,
+        )
+        for k, r in enumerate(ratios)
+    ]
+    return motors, gearboxes
+
+
+def best_of(fn, repeat: int = 3) -> tuple[float, object]:
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def bench_sweep() -> list[str]:
+    load = case_load(2000)
+    motors, gearboxes = synthetic_catalogs(200, 100)
+    lines = []
+    for flipped in (False, True):
+        settings = Settings(objective="total_energy", allow_flipped_gearboxes=flipped)
+        t, res = best_of(lambda settings=settings: sweep_pairs(load, motors, gearboxes, settings), 3)
+        t_json, _ = best_of(lambda res=res: res.as_json(), 1)
+        lines.append(
+            f"- sweep 200 motors x 100 gearboxes{' (+100 flipped)' if flipped else ''} x 2000 samples "
+            f"= {res.pairs} pairs: {t:.3f} s (target <= 2 s); feasible {int(res.feasible.sum())}, "
+            f"best {res.best_json()['motor']}/{res.best_json()['gearbox']}; as_json {t_json:.2f} s"
+        )
+    return lines
+
+
+def scipy_discrete(load: GearboxLoad, motors: list[MotorModel], entries) -> tuple[float, dict]:
+    """The same 1-D problems with bounded Brent, bracketed by the same coarse grid as Ipopt's start."""
+    keys = {"rms_torque": "beta_rms", "motor_energy": "beta_e_mot", "motor_energy_linear": "beta_e_mot_linear",
+            "total_energy": "beta_e_tot", "peak_torque": "beta_peak"}  # fmt: skip
+    out: dict[str, list[tuple[float, float]]] = {k: [] for k in keys}
+    t0 = time.perf_counter()
+    for m, e in zip(motors, entries, strict=True):
+        lo, hi = (e.beta_min, e.beta_max) if e.feasible else (e.beta_rms / 100, e.beta_rms * 100)
+        for objective in keys:
+            if objective in ("motor_energy", "total_energy") and not e.feasible:
+                continue
+
+            def f(b, m=m, objective=objective):
+                v = objective_curve(load, m, objective, np.atleast_1d(b))
+                return np.where(np.isfinite(v), v, np.inf)
+
+            grid = np.geomspace(lo, hi, 96)
+            i = int(np.argmin(f(grid)))
+            a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+            r = minimize_scalar(lambda x, f=f: float(f(x)[0]), bounds=(a, b), method="bounded",
+                                options={"xatol": 1e-10 * b})  # fmt: skip
+            out[objective].append((float(r.x), float(r.fun)))
+    return time.perf_counter() - t0, out
+
+
+def bench_discrete() -> list[str]:
+    load = case_load(2000)
+    motors = thesis_motors()
+    backend = get_solver()
+    discrete_selection(load, motors[:1], Settings(), solver=backend)  # import/JIT warm-up
+    t_ipopt, entries = best_of(lambda: discrete_selection(load, motors, Settings(), solver=backend), 3)
+    t_sep, _ = best_of(lambda: discrete_selection(load, motors, Settings(), solver=backend, joint=False), 1)
+    solves: dict[str, list[float]] = {}
+    setup = 0.0
+    for e in entries:
+        for s in e.solver:
+            # a joint solve is recorded on each of its motors: count its time once
+            solves.setdefault(s["objective"], []).append(s["seconds"] / s["motors"])
+            setup = max(setup, s.get("setup_seconds", 0.0))
+    t_scipy, sp = scipy_discrete(load, motors, entries)
+    keys = {"rms_torque": ("beta_rms", "m_rms_nm"), "motor_energy": ("beta_e_mot", "e_mot_j"),
+            "motor_energy_linear": ("beta_e_mot_linear", "e_mot_linear_j"), "total_energy": ("beta_e_tot", "e_tot_j"),
+            "peak_torque": ("beta_peak", "m_peak_nm")}  # fmt: skip
+    agree = []
+    for objective, (kb, kv) in keys.items():
+        ours = [(getattr(e, kb), getattr(e, kv)) for e in entries if getattr(e, kb) is not None]
+        theirs = sp[objective]
+        db = max(abs(a[0] - b[0]) / b[0] for a, b in zip(ours, theirs, strict=True))
+        dv = max((a[1] - b[1]) / abs(b[1]) for a, b in zip(ours, theirs, strict=True))
+        agree.append(
+            f"{objective} {len(ours)} motors: max |d beta|/beta {db:.1e}, max (f_ipopt - f_scipy)/|f| {dv:+.1e}"
+        )
+    n_solves = sum(len(v) for v in solves.values())
+    per = ", ".join(f"{k} {sum(v):.3f} s" for k, v in solves.items())
+    return [
+        f"- discrete, 17 motors x (rms, linear energy, motor energy, total energy, peak), 2000 samples, route "
+        f"{backend.route}: {t_ipopt:.3f} s per run (target <= 1 s; joint small models); per motor solved "
+        f"separately: {t_sep:.3f} s",
+        f"  - solver time by objective, {n_solves} records ({per}); energy template set-up "
+        "(NL write + import + CasADi build, "
+        f"once per load): {setup:.3f} s",
+        f"- same problems with scipy minimize_scalar (bounded, same bracket): {t_scipy:.3f} s; "
+        f"time ratio Ipopt/scipy {t_ipopt / t_scipy:.1f}",
+        *(f"  - {a}" for a in agree),
+    ]
+
+
+def bench_overhead() -> list[str]:
+    """Per-solve overhead of the CasADi route for a 1-variable model of 2000 samples."""
+    import pyomo.environ as pyo
+
+    rng = np.random.default_rng(1)
+    c, a = rng.normal(size=2000).tolist(), rng.normal(size=2000).tolist()
+    backend = get_solver("casadi")
+    times = []
+    for _ in range(3):
+        m = pyo.ConcreteModel()
+        m.b = pyo.Var(bounds=(0.1, 10), initialize=1.0)
+        m.obj = pyo.Objective(expr=sum((m.b * ci + ai / m.b) ** 2 for ci, ai in zip(c, a, strict=True)))
+        backend.solve(m)
+        times.append(backend.last_timing)
+    t = min(times, key=lambda x: x.total_s)
+    return [
+        f"- CasADi route, 1 variable x 2000 squared terms: write {t.write_s:.3f} s, import {t.import_s:.3f} s, "
+        f"nlpsol build {t.build_s:.3f} s, solve {t.solve_s:.3f} s (total {t.total_s:.3f} s)"
+    ]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--no-append", action="store_true")
+    args = parser.parse_args()
+    lines = [*bench_sweep(), *bench_overhead(), *bench_discrete()]
+    stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    load_avg = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    head = (
+        f"## Selection ({stamp}, load average {load_avg:.1f} at the end)\n"
+        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}, numpy {np.__version__}, Ipopt {get_solver().version}. "
+        "`bench/bench_selection.py`, best of 3 where stated; the 2 cores were shared with other work."
+    )
+    text = "\n".join([head, *lines])
+    print(text)
+    if not args.no_append:
+        with (ROOT / "bench" / "RESULTS.md").open("a") as fh:
+            fh.write("\n\n" + text + "\n")
+
+
+if __name__ == "__main__":
+    _ = dm  # the discrete module is exercised through discrete_selection
+    main()

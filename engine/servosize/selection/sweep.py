@@ -1,0 +1,559 @@
+"""Exact sweep of the real catalogs: every motor x gearbox pair, all limits checked.
+
+For each pair the motor torque is eq. 4.1 with the real gearbox inertia and efficiency
+(eq. 4.2; ``selection.torque.motor_torque``, eq. 5.5 of the continuous method uses the same),
+computed as one array over pairs x samples (chunked so the temporaries stay below
+``MAX_CHUNK_BYTES``).
+
+Checks (``CHECKS``), each ``value <= limit``:
+
+- ``rms_torque``: ||M||_2 <= M_n / (1 + torque_margin) (Tab. 4.1);
+- ``peak_torque``: ||M||_inf <= M_max / (1 + torque_margin) (eq. 4.5);
+- ``speed``: max |omega_m| <= omega_max (Tab. 4.1);
+- ``saturation``: ||M||_inf <= M_sat, the vertex of the quadratic torque-current model
+  (eq. 3.20; no current gives more; only when k_t2 < 0);
+- ``gearbox_speed``: speed of the gearbox's *catalog input shaft* <= n_in_max;
+- ``gearbox_torque``: torque on the gearbox's *catalog output shaft* <= M_out_max;
+- ``inverter_current``: max I(t) <= I_max of the matched inverter (RMS currents).
+
+Reported beside, not a feasibility condition: the continuous-duty torque of eq. 3.37 at the
+cycle's RMS motor speed (``m_cont_at_rms_speed_nm``, warning ``rms_torque_at_speed`` when
+M_rms exceeds it) and the inertia ratio (warning ``inertia_ratio`` above
+``settings.inertia_ratio_limit``), defined as the load inertia seen at the gearbox output,
+J_L = A_rms / omega_dot_rms (the inertia that would give the same RMS torque, eq. 4.13),
+reflected to the motor shaft and divided by the rotor inertia: (J_L / beta^2) / J_m.
+
+Flipped gearboxes (sec. 5.2.1, ``settings.allow_flipped_gearboxes``): a catalog gearbox of
+ratio beta mounted backwards. The motor drives the catalog output shaft and the load sits on
+the catalog input shaft, so the ratio is 1/beta, the catalog inertia (given at the input shaft,
+all of it assumed there, thesis footnote to Table 5.2) is reflected to the motor shaft as
+J_in beta^2, and eta is the same. The catalog limits stay attached to their shafts: n_in_max
+now bounds the *load-side* speed max |omega_l|, and M_out_max the *motor-side* torque into
+the gearbox, M - (1/beta)(J_m omega_dot_l + b_m omega_l) (for an unflipped gearbox the output
+torque is A). A flipped variant is generated for every unflipped catalog entry unless the
+catalog already holds a flipped entry of ratio 1/beta (Table 5.2 lists its mirrored rows).
+
+Missing catalog values are never invented: a gearbox without J_in or eta cannot give the motor
+torque, so its pairs are left out of the sweep and listed in ``SweepResult.skipped`` with the
+reason (as are motors without J_m); a missing limit (M_n, M_max, n_max, n_in_max, M_out_max,
+inverter I_max, a current model) means that check is not applied and the entry lists it in
+``unavailable_checks``; energies need the quadratic current model and R (``MotorModel.skipped``)
+and are null otherwise. A pair whose objective value is unavailable is not ranked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from servosize.electrical import MotorModel, continuous_torque_nm, current_from_torque, saturation_torque_nm
+from servosize.electrical.losses import MissingMotorData, copper_loss_w, inverter_loss_w, iron_loss_w
+from servosize.mechanics.gearbox_load import GearboxLoad
+from servosize.selection.torque import motor_torque
+from servosize.spec import GearboxSpec, Settings
+
+CHECKS: tuple[str, ...] = (
+    "rms_torque",
+    "peak_torque",
+    "speed",
+    "saturation",
+    "gearbox_speed",
+    "gearbox_torque",
+    "inverter_current",
+)
+
+OBJECTIVE_FIELD = {
+    "rms_torque": "m_rms_nm",
+    "peak_torque": "m_peak_nm",
+    "motor_energy": "e_mot_j",
+    "total_energy": "e_tot_j",
+}
+
+MAX_CHUNK_BYTES = 4e6
+"""Bound on the pairs x samples temporaries of one chunk. [bytes]
+
+Far below the ~200 MB memory budget on purpose: chunks of ~40 pairs x 2000 samples keep the
+temporaries in cache and run 2-5 times faster than 24-200 MB chunks (measured with
+bench/bench_selection.py on the shared 2-core machine)."""
+
+_TEMPORARIES = 6  # (pairs x samples) float64 arrays alive at once in a chunk
+_CLOSEST = 5
+
+
+@dataclass(frozen=True)
+class GearboxVariant:
+    """A catalog gearbox as mounted: ratio, reflected inertia and which shaft has which limit.
+
+    Attributes
+    ----------
+    spec : GearboxSpec
+        The catalog row.
+    beta : float
+        Mounted ratio motor speed / load speed.
+    J_r_kg_m2 : float
+        Inertia reflected to the motor shaft. [kg m^2]
+    eta : float
+        Efficiency (eq. 4.2, eta_dir = eta_inv).
+    flipped : bool
+        Mounted backwards (sec. 5.2.1).
+    name : str
+        Catalog name, with `` (flipped)`` for a generated flipped variant.
+    """
+
+    spec: GearboxSpec
+    beta: float
+    J_r_kg_m2: float
+    eta: float
+    flipped: bool
+    name: str
+
+
+def gearbox_variants(
+    gearboxes: Sequence[GearboxSpec], allow_flipped: bool
+) -> tuple[list[GearboxVariant], list[dict[str, str]]]:
+    """Mounted variants of the catalog (flipped ones added, sec. 5.2.1) and the skipped rows."""
+    variants: list[GearboxVariant] = []
+    skipped: list[dict[str, str]] = []
+    flipped_ratios = [g.ratio for g in gearboxes if g.flipped]
+    for g in gearboxes:
+        missing = [n for n, v in (("J_in", g.J_in_kg_m2), ("eta", g.eta)) if v is None]
+        if missing:
+            skipped.append(
+                {"gearbox": g.name, "reason": f"{' and '.join(missing)} missing: the motor torque (eq. 4.1) needs it"}
+            )
+            continue
+        if g.flipped and not allow_flipped:
+            skipped.append({"gearbox": g.name, "reason": "a flipped catalog row, and allow_flipped_gearboxes is no"})
+            continue
+        variants.append(GearboxVariant(g, g.ratio, g.J_in_kg_m2, g.eta, g.flipped, g.name))
+        if allow_flipped and not g.flipped:
+            mirrored = any(abs(r * g.ratio - 1.0) <= 1e-5 for r in flipped_ratios)
+            if not mirrored:
+                variants.append(
+                    GearboxVariant(g, 1.0 / g.ratio, g.J_in_kg_m2 * g.ratio**2, g.eta, True, f"{g.name} (flipped)")
+                )
+    return variants, skipped
+
+
+def _f(value: float | None) -> float:
+    return np.nan if value is None else float(value)
+
+
+def _opt(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
+
+
+@dataclass
+class SweepResult:
+    """All pairs of one axis (results.json ``sweep`` and ``best``).
+
+    Arrays have one entry per pair (motor-major: pair p = motor i x variant k). Quantities
+    SI: torques [N m], speeds [rad/s], energies [J], currents [A] (RMS), NaN where not
+    available.
+
+    Attributes
+    ----------
+    objective : str
+        The project's objective (``settings.objective``).
+    motors : list of MotorModel
+        Motors in the sweep (J_m known).
+    variants : list of GearboxVariant
+        Mounted gearboxes in the sweep.
+    motor_index, variant_index : ndarray of int
+        Per pair.
+    values : dict of str to ndarray
+        ``m_rms_nm``, ``m_peak_nm``, ``omega_m_max_rad_s``, ``e_mot_j``, ``e_tot_j``,
+        ``i_rms_a``, ``i_peak_a``, ``m_cont_at_rms_speed_nm``, ``inertia_ratio``,
+        ``gearbox_speed_rad_s``, ``gearbox_torque_nm``.
+    check_value, check_limit : ndarray, shape (pairs, len(CHECKS))
+        What each check compares (NaN where unavailable).
+    available : ndarray of bool, shape (pairs, len(CHECKS))
+    violated : ndarray of bool, shape (pairs, len(CHECKS))
+    feasible : ndarray of bool
+    ranking : ndarray of int
+        Feasible pairs with an objective value, best first.
+    status : str
+        ``"ok"`` when some pair is feasible, else ``"infeasible"``.
+    closest : list of dict
+        With no feasible pair: the pairs with the smallest worst normalised violation
+        (value / limit - 1), with the limits they break.
+    skipped : list of dict
+        Catalog rows left out and why.
+    messages : list of str
+    """
+
+    load: GearboxLoad
+    objective: str
+    settings: Settings
+    motors: list[MotorModel]
+    variants: list[GearboxVariant]
+    motor_index: np.ndarray
+    variant_index: np.ndarray
+    values: dict[str, np.ndarray]
+    check_value: np.ndarray
+    check_limit: np.ndarray
+    available: np.ndarray
+    violated: np.ndarray
+    feasible: np.ndarray
+    ranking: np.ndarray
+    status: str
+    closest: list[dict[str, Any]] = field(default_factory=list)
+    skipped: list[dict[str, str]] = field(default_factory=list)
+    messages: list[str] = field(default_factory=list)
+
+    @property
+    def pairs(self) -> int:
+        """Number of pairs."""
+        return int(self.motor_index.shape[0])
+
+    def objective_values(self) -> np.ndarray:
+        """The project's objective per pair (NaN where unavailable)."""
+        return self.values[OBJECTIVE_FIELD[self.objective]]
+
+    def beta(self) -> np.ndarray:
+        """Mounted ratio per pair."""
+        return np.array([v.beta for v in self.variants])[self.variant_index]
+
+    def warnings(self, p: int) -> list[str]:
+        """Warnings of pair p (not feasibility conditions)."""
+        out = []
+        cont = self.values["m_cont_at_rms_speed_nm"][p]
+        if np.isfinite(cont) and self.values["m_rms_nm"][p] > cont:
+            out.append("rms_torque_at_speed")
+        if self.values["inertia_ratio"][p] > self.settings.inertia_ratio_limit:
+            out.append("inertia_ratio")
+        return out
+
+    def entry(self, p: int) -> dict[str, Any]:
+        """The sweep entry of pair p (results.md keys plus extensions)."""
+        motor = self.motors[self.motor_index[p]]
+        var = self.variants[self.variant_index[p]]
+        v = {k: float(a[p]) for k, a in self.values.items()}
+        margins = {}
+        for j, name in enumerate(CHECKS):
+            if self.available[p, j] and self.check_limit[p, j] > 0:
+                margins[name] = float(1.0 - self.check_value[p, j] / self.check_limit[p, j])
+        rank = np.flatnonzero(self.ranking == p)
+        return {
+            "motor": motor.name,
+            "gearbox": var.name,
+            "beta": var.beta,
+            "flipped": var.flipped,
+            "feasible": bool(self.feasible[p]),
+            "violations": [name for j, name in enumerate(CHECKS) if self.violated[p, j]],
+            "m_rms_nm": _opt(v["m_rms_nm"]),
+            "m_peak_nm": _opt(v["m_peak_nm"]),
+            "omega_m_max_rad_s": _opt(v["omega_m_max_rad_s"]),
+            "e_mot_j": _opt(v["e_mot_j"]),
+            "e_tot_j": _opt(v["e_tot_j"]),
+            "objective": _opt(float(self.objective_values()[p])),
+            "rank": int(rank[0]) + 1 if rank.size else None,
+            "margins": margins,
+            "inertia_ratio": _opt(v["inertia_ratio"]),
+            "i_rms_a": _opt(v["i_rms_a"]),
+            "i_peak_a": _opt(v["i_peak_a"]),
+            "m_cont_at_rms_speed_nm": _opt(v["m_cont_at_rms_speed_nm"]),
+            "unavailable_checks": [name for j, name in enumerate(CHECKS) if not self.available[p, j]],
+            "warnings": self.warnings(p),
+        }
+
+    def as_json(self) -> list[dict[str, Any]]:
+        """The ``sweep`` list of results.json, one entry per pair."""
+        return [self.entry(p) for p in range(self.pairs)]
+
+    @property
+    def best(self) -> int | None:
+        """Index of the best pair, or None."""
+        return int(self.ranking[0]) if self.ranking.size else None
+
+    def best_json(self) -> dict[str, Any] | None:
+        """The ``best`` block of results.json, or None when nothing is feasible and ranked."""
+        p = self.best
+        if p is None:
+            return None
+        var = self.variants[self.variant_index[p]]
+        return {
+            "motor": self.motors[self.motor_index[p]].name,
+            "gearbox": var.name,
+            "beta": var.beta,
+            "objective": self.objective,
+            "value": float(self.objective_values()[p]),
+        }
+
+    def profiles(self, pair_index: int) -> dict[str, np.ndarray]:
+        """Time series of one pair over the cycle (sheet ``Profiles:<axis>``), header -> samples.
+
+        Motor-side kinematics, torque (eq. 4.1), current (eq. 3.20) and powers (eqs. 3.27-3.32).
+        Current and losses need the quadratic current model, R_pp and the iron losses; the
+        inverter losses need a matched inverter: keys whose data are missing are absent.
+        ``P_el`` is the electric power drawn: motor plus inverter losses when the inverter
+        is known (eq. 3.32), the motor's alone otherwise (eq. 3.45).
+        """
+        load = self.load
+        motor = self.motors[self.motor_index[pair_index]]
+        var = self.variants[self.variant_index[pair_index]]
+        beta = var.beta
+        M = motor_torque(load, beta, motor.J_m_kg_m2, var.J_r_kg_m2, var.eta, motor.b_m)
+        omega_m = beta * load.omega_l
+        out: dict[str, np.ndarray] = {
+            "t [s]": load.t_s.copy(),
+            "theta_m [rad]": beta * load.theta_l,
+            "omega_m [rad/s]": omega_m,
+            "omega_dot_m [rad/s^2]": beta * load.omega_dot_l,
+            "M [N m]": M,
+            "P_m [W]": M * omega_m,
+        }
+        if motor.k_t1 is not None and motor.k_t2 is not None:
+            I = current_from_torque(M, motor.k_t1, motor.k_t2)
+            out["I [A]"] = I
+            if motor.R_pp_ohm is not None and motor.k_f1 is not None and motor.k_f2 is not None:
+                out["P_Cu [W]"] = copper_loss_w(I, motor.R_pp_ohm)
+                out["P_Fe [W]"] = iron_loss_w(omega_m, motor.k_f1, motor.k_f2)
+                p_el = out["P_m [W]"] + out["P_Cu [W]"] + out["P_Fe [W]"]  # eq. 3.45
+                if motor.inverter is not None:
+                    inv = motor.inverter
+                    out["P_inv [W]"] = inverter_loss_w(I, inv.k_i0_w, inv.k_i1_w_a, inv.k_i2_w_a2)
+                    p_el = p_el + out["P_inv [W]"]  # eq. 3.32
+                out["P_el [W]"] = p_el
+        return out
+
+
+# --------------------------------------------------------------------------- the sweep
+def _motor_arrays(motors: Sequence[MotorModel], margin: float) -> dict[str, np.ndarray]:
+    a: dict[str, list[float]] = {k: [] for k in (
+        "J_m", "b_m", "rms_lim", "peak_lim", "omega_max", "k1", "k2", "R", "kf1", "kf2", "m_sat",
+        "ki0", "ki1", "ki2", "inv_imax", "energy", "total",
+    )}  # fmt: skip
+    for m in motors:
+        a["J_m"].append(float(m.J_m_kg_m2))
+        a["b_m"].append(float(m.b_m))
+        a["rms_lim"].append(_f(m.M_n_nm) / (1.0 + margin))
+        a["peak_lim"].append(_f(m.M_max_nm) / (1.0 + margin))
+        a["omega_max"].append(_f(m.omega_max_rad_s))
+        has_g = m.k_t1 is not None and m.k_t2 is not None
+        a["k1"].append(_f(m.k_t1) if has_g else np.nan)
+        a["k2"].append(_f(m.k_t2) if has_g else np.nan)
+        a["m_sat"].append(float(saturation_torque_nm(m.k_t1, m.k_t2)) if has_g else np.nan)
+        energy = has_g and m.supports("motor_energy") and None not in (m.R_pp_ohm, m.k_f1, m.k_f2)
+        a["energy"].append(1.0 if energy else 0.0)
+        a["R"].append(_f(m.R_pp_ohm))
+        a["kf1"].append(_f(m.k_f1))
+        a["kf2"].append(_f(m.k_f2))
+        inv = m.inverter
+        a["total"].append(1.0 if energy and inv is not None and m.supports("total_energy") else 0.0)
+        a["ki0"].append(inv.k_i0_w if inv else np.nan)
+        a["ki1"].append(inv.k_i1_w_a if inv else np.nan)
+        a["ki2"].append(inv.k_i2_w_a2 if inv else np.nan)
+        a["inv_imax"].append(_f(inv.I_max_a) if inv else np.nan)
+    return {k: np.asarray(v, dtype=float) for k, v in a.items()}
+
+
+def sweep_pairs(
+    load: GearboxLoad,
+    motors: Sequence[MotorModel],
+    gearboxes: Sequence[GearboxSpec],
+    settings: Settings,
+    max_chunk_bytes: float = MAX_CHUNK_BYTES,
+) -> SweepResult:
+    """Check and rank every motor x gearbox pair of the real catalogs (see the module notes).
+
+    Parameters
+    ----------
+    load : GearboxLoad
+        Gearbox-output load of the axis.
+    motors : sequence of MotorModel
+        Characterised catalog motors.
+    gearboxes : sequence of GearboxSpec
+        Gearbox catalog; flipped variants are added when ``settings.allow_flipped_gearboxes``.
+    settings : Settings
+        ``objective``, ``torque_margin``, ``inertia_ratio_limit``, ``allow_flipped_gearboxes``.
+    max_chunk_bytes : float
+        Memory bound for the pairs x samples temporaries. [bytes]
+
+    Returns
+    -------
+    SweepResult
+    """
+    messages: list[str] = []
+    variants, skipped = gearbox_variants(gearboxes, settings.allow_flipped_gearboxes)
+    used = []
+    for m in motors:
+        if m.J_m_kg_m2 is None:
+            skipped.append({"motor": m.name, "reason": "rotor inertia J_m missing: the motor torque needs it"})
+        else:
+            used.append(m)
+    nm, nv, N = len(used), len(variants), load.samples
+    mi = np.repeat(np.arange(nm), nv)
+    vi = np.tile(np.arange(nv), nm)
+    P = mi.shape[0]
+    ma = _motor_arrays(used, settings.torque_margin)
+    beta_v = np.array([v.beta for v in variants], dtype=float)
+    jr_v = np.array([v.J_r_kg_m2 for v in variants], dtype=float)
+    eta_v = np.array([v.eta for v in variants], dtype=float)
+    flip_v = np.array([v.flipped for v in variants], dtype=bool)
+    nin_v = np.array([_f(v.spec.n_in_max_rad_s) for v in variants], dtype=float)
+    mout_v = np.array([_f(v.spec.M_out_max_nm) for v in variants], dtype=float)
+
+    mom = load.moments()
+    t_c = load.cycle_time_s
+    w_abs_mean = float(np.mean(np.abs(load.omega_l)))
+    w_sq_mean = float(np.mean(load.omega_l**2))
+    w_max = mom.omega_max_rad_s
+
+    keys = ("m_rms_nm", "m_peak_nm", "e_mot_j", "e_tot_j", "i_rms_a", "i_peak_a", "gearbox_torque_nm")
+    vals = {k: np.full(P, np.nan) for k in keys}
+    chunk = max(1, int(max_chunk_bytes // (8 * N * _TEMPORARIES)))
+    a_abs_max = float(np.max(np.abs(load.A)))
+    for start in range(0, P, chunk):
+        sl = slice(start, min(P, start + chunk))
+        m_i, v_i = mi[sl], vi[sl]
+        beta = beta_v[v_i][:, None]
+        J_m = ma["J_m"][m_i][:, None]
+        b_m = ma["b_m"][m_i][:, None]
+        M = motor_torque(load, beta, J_m, jr_v[v_i][:, None], eta_v[v_i][:, None], b_m)  # eq. 4.1, (C, N)
+        vals["m_rms_nm"][sl] = np.sqrt(np.einsum("ij,ij->i", M, M) / N)
+        vals["m_peak_nm"][sl] = np.max(np.abs(M), axis=1)
+        flip = flip_v[v_i]
+        # torque on the catalog output shaft: A (unflipped), motor-side torque into the gearbox (flipped)
+        tout = np.full(m_i.shape[0], a_abs_max)
+        if flip.any():
+            inner = M[flip] - beta[flip] * (J_m[flip] * load.omega_dot_l + b_m[flip] * load.omega_l)
+            tout[flip] = np.max(np.abs(inner), axis=1)
+        vals["gearbox_torque_nm"][sl] = tout
+        has_i = np.isfinite(ma["k1"][m_i])
+        if has_i.any():
+            rows = np.flatnonzero(has_i)
+            Mi = M[rows]
+            I = current_from_torque(Mi, ma["k1"][m_i[rows]][:, None], ma["k2"][m_i[rows]][:, None])  # eq. 3.20
+            i_sq = np.einsum("ij,ij->i", I, I) / N
+            i_mean = I.sum(axis=1) / N
+            idx = start + rows
+            vals["i_rms_a"][idx] = np.sqrt(i_sq)
+            vals["i_peak_a"][idx] = I.max(axis=1)
+            b = beta[rows, 0]
+            mi_r = m_i[rows]
+            p_mech = b * (Mi @ load.omega_l) / N  # mean of M omega_m, omega_m = beta omega_l (eq. 4.16)
+            p_cu = copper_loss_w(np.sqrt(i_sq), ma["R"][mi_r])  # <1.5 R_pp I^2> = 1.5 R_pp I_rms^2 (eq. 3.28)
+            p_fe = ma["kf1"][mi_r] * b * w_abs_mean + ma["kf2"][mi_r] * b * b * w_sq_mean  # eqs. 3.29-3.30
+            e_mot = t_c * (p_mech + p_cu + p_fe)
+            # <P_inv> = k_i0 + k_i1 <|I|> + k_i2 <I^2> (eq. 3.27, I >= 0)
+            e_inv = t_c * (ma["ki0"][mi_r] + ma["ki1"][mi_r] * i_mean + ma["ki2"][mi_r] * i_sq)
+            ok = ma["energy"][mi_r] > 0
+            vals["e_mot_j"][idx] = np.where(ok, e_mot, np.nan)
+            vals["e_tot_j"][idx] = np.where(ok & (ma["total"][mi_r] > 0), e_mot + e_inv, np.nan)
+
+    beta_p = beta_v[vi]
+    vals["omega_m_max_rad_s"] = beta_p * w_max
+    vals["gearbox_speed_rad_s"] = np.where(flip_v[vi], w_max, beta_p * w_max)
+    # energies undefined beyond the saturation torque (no current gives it)
+    saturated = vals["m_peak_nm"] > ma["m_sat"][mi]
+    vals["e_mot_j"] = np.where(saturated, np.nan, vals["e_mot_j"])
+    vals["e_tot_j"] = np.where(saturated, np.nan, vals["e_tot_j"])
+    j_load = mom.a_rms_nm / mom.omega_dot_rms_rad_s2 if mom.omega_dot_rms_rad_s2 > 0 else np.nan
+    vals["inertia_ratio"] = j_load / beta_p**2 / ma["J_m"][mi]
+    vals["m_cont_at_rms_speed_nm"] = _continuous_at_rms_speed(used, mi, beta_p * mom.omega_rms_rad_s, messages)
+
+    value = np.stack(
+        [
+            vals["m_rms_nm"],
+            vals["m_peak_nm"],
+            vals["omega_m_max_rad_s"],
+            vals["m_peak_nm"],
+            vals["gearbox_speed_rad_s"],
+            vals["gearbox_torque_nm"],
+            vals["i_peak_a"],
+        ],
+        axis=1,
+    )
+    limit = np.stack(
+        [
+            ma["rms_lim"][mi],
+            ma["peak_lim"][mi],
+            ma["omega_max"][mi],
+            ma["m_sat"][mi],
+            nin_v[vi],
+            mout_v[vi],
+            ma["inv_imax"][mi],
+        ],
+        axis=1,
+    )
+    available = np.isfinite(limit) & np.isfinite(value)
+    violated = available & (value > limit * (1.0 + 1e-12))
+    feasible = ~violated.any(axis=1)
+    objective = settings.objective
+    obj = vals[OBJECTIVE_FIELD[objective]]
+    rankable = np.flatnonzero(feasible & np.isfinite(obj))
+    ranking = rankable[np.argsort(obj[rankable], kind="stable")]
+    status = "ok" if feasible.any() else "infeasible"
+    if feasible.any() and ranking.size == 0:
+        messages.append(f"objective {objective} unavailable for every feasible pair (missing catalog data)")
+    if P == 0:
+        messages.append("no pair to sweep (no usable motor or gearbox)")
+    result = SweepResult(
+        load=load,
+        objective=objective,
+        settings=settings,
+        motors=used,
+        variants=variants,
+        motor_index=mi,
+        variant_index=vi,
+        values=vals,
+        check_value=value,
+        check_limit=limit,
+        available=available,
+        violated=violated,
+        feasible=feasible,
+        ranking=ranking,
+        status=status,
+        skipped=skipped,
+        messages=messages,
+    )
+    if status == "infeasible" and P > 0:
+        result.closest = _closest(result)
+    return result
+
+
+def _continuous_at_rms_speed(
+    motors: Sequence[MotorModel], mi: np.ndarray, omega_rms_m: np.ndarray, messages: list[str]
+) -> np.ndarray:
+    """Continuous-duty torque (eq. 3.37) at each pair's RMS motor speed; NaN without the data."""
+    out = np.full(mi.shape[0], np.nan)
+    missing = []
+    for i, motor in enumerate(motors):  # one vectorised call per motor over its gearboxes
+        rows = np.flatnonzero(mi == i)
+        try:
+            out[rows] = continuous_torque_nm(omega_rms_m[rows], motor)
+        except MissingMotorData:
+            missing.append(motor.name)
+    if missing:
+        messages.append(
+            f"continuous-duty curve (eq. 3.37) unavailable for {len(missing)} motor(s): {', '.join(missing[:10])}"
+            + (" ..." if len(missing) > 10 else "")
+        )
+    return out
+
+
+def _closest(result: SweepResult) -> list[dict[str, Any]]:
+    """Infeasible pairs ranked by their worst normalised violation value / limit - 1."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        excess = np.where(result.available, result.check_value / result.check_limit - 1.0, -np.inf)
+    worst = excess.max(axis=1)
+    order = np.argsort(worst, kind="stable")[:_CLOSEST]
+    out = []
+    for p in order:
+        breaks = {CHECKS[j]: float(excess[p, j]) for j in range(len(CHECKS)) if result.violated[p, j]}
+        e = result.entry(int(p))
+        out.append(
+            {
+                "motor": e["motor"],
+                "gearbox": e["gearbox"],
+                "beta": e["beta"],
+                "flipped": e["flipped"],
+                "worst_violation": float(worst[p]),
+                "violations": breaks,
+            }
+        )
+    return out

@@ -1,0 +1,405 @@
+"""Discrete method, ideal gearbox (selection.discrete), against thesis sec. 4.3 and brute force."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from servosize.electrical import RPM, InverterModel, MotorModel, characterise
+from servosize.mechanics.gearbox_load import GearboxLoad
+from servosize.numerics import cycle_rms
+from servosize.selection import discrete as dm
+from servosize.selection.discrete import discrete_selection, objective_curve
+from servosize.selection.torque import motor_torque
+from servosize.spec import MotorSpec, Settings
+
+THESIS = Path("/work/shared/data/thesis/elau-sh-motors.csv")
+J_L = 1.247e-3  # A_rms / omega_dot_rms of the case study, sec. 4.3.4 (beta*_M3^2 J_m3 = 9.6467^2 * 0.134e-4)
+NU = 8.2e4  # load factor of the case study, sec. 4.3.4 [W/s]
+T_C, T_RISE, N = 0.12, 0.06, 2000
+
+# Table 4.3: beta*_Mrms and M_rms(beta*_Mrms) as printed; M12's printed 10.02 N m breaks
+# M_rms^2 = nu J_m (sqrt(8.2e4 * 12.68e-4) = 10.197): the digits are swapped, 10.20 is tested.
+TABLE_4_3 = {
+    "M3": (9.6467, "1.05"),
+    "M5": (5.5149, "1.83"),
+    "M6": (4.6368, "2.18"),
+    "M8": (2.3234, "4.36"),
+    "M9": (1.9679, "5.14"),
+    "M10": (1.7190, "5.89"),
+    "M11": (1.2972, "7.80"),
+    "M12": (0.9917, "10.20"),
+    "M13": (0.8337, "12.14"),
+    "M14": (0.7254, "13.95"),
+    "M16": (0.3109, "32.54"),
+    "M17": (0.2562, "39.50"),
+}
+INFEASIBLE = {"M1", "M2", "M4", "M7", "M15"}  # sec. 4.3.4, Fig. 4.4
+
+
+def _half_unit(printed: str) -> float:
+    """Half a unit in the last printed digit: the rounding tolerance of a printed value."""
+    decimals = len(printed.split(".")[1]) if "." in printed else 0
+    return 0.5 * 10.0**-decimals
+
+
+def case_load(make_inertia_load, nu: float = NU) -> GearboxLoad:
+    """Pure inertia J_L, cycloidal rise then dwell, stroke scaled so nu is exactly ``nu``.
+
+    nu = 4 J_L omega_dot_rms^2 for a pure inertia (eq. 4.11 with A = J_L omega_dot), so it
+    scales with the stroke squared.
+    """
+    unit = make_inertia_load(J_L, 1.0, T_RISE, T_C, N)
+    return make_inertia_load(J_L, float(np.sqrt(nu / unit.moments().nu_w_s)), T_RISE, T_C, N)
+
+
+def thesis_motors() -> list[MotorModel]:
+    """Table 4.2 (M_n, n_n, J_m) with Table 5.1 (k_t1, k_t2, k_f1) through ``characterise``."""
+    motors = []
+    with THESIS.open() as fh:
+        for r in csv.DictReader(fh):
+            spec = MotorSpec(
+                name=r["Index"],
+                M_n_nm=float(r["M_n [N m]"]),
+                omega_n_rad_s=float(r["n_n [rpm]"]) * RPM,
+                J_m_kg_m2=float(r["J_m [kg cm^2]"]) * 1e-4,
+                k_t1=float(r["k_t1 [N m/A]"]),
+                k_t2=float(r["k_t2 [N m/A^2]"]),
+                k_f1=float(r["k_f1 [W/rpm]"]) / RPM,
+            )
+            motors.append(characterise(spec, [], 10e3))
+    return motors
+
+
+def energy_load(make_inertia_load) -> GearboxLoad:
+    """The case-study inertia plus viscous friction and a gravity-like torque (no symmetry)."""
+    base = case_load(make_inertia_load)
+    A = base.A + 0.02 * base.omega_l + 0.8 * np.sin(2 * np.pi * base.t_s / T_C) + 0.3
+    return GearboxLoad(base.t_s, base.cycle_time_s, base.theta_l, base.omega_l, base.omega_dot_l, A)
+
+
+INVERTER = InverterModel("inv", I_max_a=30.0, f_s_hz=10e3, k_i0_w=5.0, k_i1_w_a=1.2, k_i2_w_a2=0.3)
+
+
+def energy_motors(iron: bool = True) -> list[MotorModel]:
+    """Thesis motors with a made-up resistance R_pp = 8 / M_n ohm, both current models, an inverter."""
+    out = []
+    for m in thesis_motors():
+        kf1 = m.k_f1 if iron else 0.0
+        out.append(
+            MotorModel(
+                name=m.name,
+                J_m_kg_m2=m.J_m_kg_m2,
+                M_n_nm=m.M_n_nm,
+                k_t_nm_a=m.k_t1,
+                k_t1=m.k_t1,
+                k_t2=m.k_t2,
+                R_pp_ohm=8.0 / m.M_n_nm,
+                k_f1=kf1,
+                k_f2=0.0,
+                k_f1_linear=kf1,
+                k_f2_linear=0.0,
+                inverter=INVERTER,
+            )
+        )
+    return out
+
+
+def brute_force(f, lo: float, hi: float) -> tuple[float, float]:
+    """Dense log scan, then a finer scan around the best point (resolution < 1e-4 relative)."""
+    grid = np.geomspace(lo, hi, 1201)
+    v = f(grid)
+    i = int(np.nanargmin(v))
+    fine = np.geomspace(grid[max(i - 2, 0)], grid[min(i + 2, grid.size - 1)], 1201)
+    vf = f(fine)
+    j = int(np.nanargmin(vf))
+    return float(fine[j]), float(vf[j])
+
+
+# --------------------------------------------------------------------------- case study
+@pytest.fixture(scope="module")
+def case_entries():
+    from conftest import inertia_cycloidal_load
+
+    load = case_load(inertia_cycloidal_load)
+    return load, {e.motor: e for e in discrete_selection(load, thesis_motors(), Settings())}
+
+
+def test_case_load_moments(case_entries):
+    load, _ = case_entries
+    mom = load.moments()
+    assert mom.nu_w_s == pytest.approx(NU, rel=1e-12)
+    assert mom.a_rms_nm / mom.omega_dot_rms_rad_s2 == pytest.approx(J_L, rel=1e-12)
+
+
+def test_case_study_feasibility_set(case_entries):
+    _, entries = case_entries
+    assert {name for name, e in entries.items() if not e.feasible} == INFEASIBLE  # sec. 4.3.4
+    for name in INFEASIBLE:
+        e = entries[name]
+        assert e.beta_min is None and e.beta_max is None
+        assert e.epsilon_w_s <= NU
+        assert any("infeasible" in m for m in e.messages)
+
+
+@pytest.mark.parametrize("name", sorted(TABLE_4_3))
+def test_case_study_table_4_3_rms(case_entries, name):
+    _, entries = case_entries
+    beta_printed, m_printed = TABLE_4_3[name]
+    e = entries[name]
+    assert e.feasible
+    assert e.beta_rms == pytest.approx(beta_printed, rel=1e-4)  # Table 4.3, 5 significant digits
+    assert e.m_rms_nm == pytest.approx(np.sqrt(NU * thesis_by_name()[name].J_m_kg_m2), rel=1e-9)  # eq. 4.12 at 4.13
+    # nu is printed as 8.2e4 (two digits: +-0.61 %), so M_rms = sqrt(nu J_m) is known to +-0.31 %
+    assert e.m_rms_nm == pytest.approx(float(m_printed), rel=0.0031, abs=_half_unit(m_printed))
+    assert e.beta_min < e.beta_rms < e.beta_max
+    # the energies need R, which the thesis does not give: null, with the reason
+    assert e.e_mot_j is None and e.e_tot_j is None
+    assert any("R_pp" in m for m in e.messages)
+    assert [s["termination"] for s in e.solver if s["objective"] == "rms_torque"] == ["Solve_Succeeded"]
+
+
+NU_TABLE = 8.21065e4
+"""The load factor behind Table 4.3's M_rms column. Each printed M_rms (3-4 digits) bounds
+nu = M_rms^2 / J_m to an interval; the intervals of M8 [82106, 82483], M16 [82056, 82107],
+M17 [82097, 82139] and M13 [82085, 82220] intersect in [82106, 82107], and all twelve
+(with M12 = 10.20) contain 8.21065e4, which rounds to the printed 8.2e4."""
+
+
+def test_case_study_m_rms_column_to_the_printed_digit(make_inertia_load):
+    """With nu = NU_TABLE every printed M_rms of Table 4.3 is reproduced to half a unit of its last digit."""
+    load = case_load(make_inertia_load, NU_TABLE)
+    entries = {e.motor: e for e in discrete_selection(load, thesis_motors(), Settings())}
+    assert {n for n, e in entries.items() if not e.feasible} == INFEASIBLE
+    for name, (beta_printed, m_printed) in TABLE_4_3.items():
+        assert entries[name].m_rms_nm == pytest.approx(float(m_printed), abs=_half_unit(m_printed)), name
+        assert entries[name].beta_rms == pytest.approx(beta_printed, rel=1e-4), name
+
+
+def thesis_by_name() -> dict[str, MotorModel]:
+    return {m.name: m for m in thesis_motors()}
+
+
+def test_admissible_range_is_the_rms_limit(case_entries):
+    """Derived range (eq. 4.10): M_rms(beta_min) = M_rms(beta_max) = M_n, centred in log on eq. 4.13."""
+    load, entries = case_entries
+    for m in thesis_motors():
+        e = entries[m.name]
+        if not e.feasible:
+            continue
+        m_rms = cycle_rms(motor_torque(load, np.array([[e.beta_min], [e.beta_max]]), m.J_m_kg_m2))
+        np.testing.assert_allclose(m_rms, m.M_n_nm, rtol=1e-10)
+        assert e.beta_min * e.beta_max == pytest.approx(e.beta_rms**2, rel=1e-8)
+
+
+def test_m3_range_against_table_4_3(make_inertia_load):
+    """Sec. 4.3.4 prints 9.41 < beta < 9.89 for M3.
+
+    M3's epsilon exceeds nu by 0.3 %, so its range depends strongly on nu, printed with two
+    digits (8.2e4): nu = 8.2e4 exactly gives 9.10..10.22. Solving for the nu that gives the
+    printed beta_min, the derivation must then predict the printed beta_max, and that nu must
+    round to the printed 8.2e4. (It is 8.2225e4, not the 8.21065e4 of the M_rms column: the
+    range is too sensitive to nu for the thesis' own rounding to agree beyond that.)
+    """
+    m3 = thesis_by_name()["M3"]
+    mom = dm.rms_moments(case_load(make_inertia_load), m3.J_m_kg_m2)
+
+    def beta_min(nu: float) -> float:
+        scale = nu / NU  # c, A scale with the stroke: moments with nu
+        scaled = dm.RmsMoments(mom.c2 * scale, mom.a2 * scale, mom.ca * scale)
+        return dm.admissible_range(scaled, m3.M_n_nm)[0]
+
+    nu_star = brentq(lambda nu: beta_min(nu) - 9.41, 8.0e4, 8.2275e4, xtol=1e-6)
+    assert 8.15e4 <= nu_star < 8.25e4
+    load = case_load(make_inertia_load, nu_star)
+    (e,) = discrete_selection(load, [m3], Settings())
+    assert e.beta_min == pytest.approx(9.41, abs=1e-6)
+    assert e.beta_max == pytest.approx(9.89, abs=0.005)  # printed to 2 decimals
+
+
+def test_torque_margin_shrinks_the_range(case_entries):
+    load, entries = case_entries
+    m3 = thesis_by_name()["M3"]
+    (e,) = discrete_selection(load, [m3], Settings(torque_margin=0.01))
+    # M3's epsilon exceeds nu by 0.34 %: a 1 % margin (epsilon_lim = eps / 1.01^2) makes it infeasible
+    assert entries["M3"].feasible and not e.feasible
+    assert e.epsilon_w_s == pytest.approx(entries["M3"].epsilon_w_s, rel=1e-15)
+    assert e.epsilon_limit_w_s == pytest.approx(e.epsilon_w_s / 1.01**2, rel=1e-12)
+
+
+def test_peak_torque_pure_inertia_by_hand(case_entries):
+    """Pure inertia: M = omega_dot (beta J_m + J_L / beta), minimal at beta = sqrt(J_L / J_m) where
+    max |M| = 2 sqrt(J_m J_L) max |omega_dot| (sec. 4.3.5); max |omega_dot| = 2 pi h / t_rise^2."""
+    load, entries = case_entries
+    wd_max = float(np.max(np.abs(load.omega_dot_l)))
+    for m in thesis_motors():
+        e = entries[m.name]
+        assert e.beta_peak == pytest.approx(np.sqrt(J_L / m.J_m_kg_m2), rel=1e-6)
+        assert e.m_peak_nm == pytest.approx(2 * np.sqrt(m.J_m_kg_m2 * J_L) * wd_max, rel=1e-9)
+
+
+# --------------------------------------------------------------------------- energies
+@pytest.fixture(scope="module")
+def energy_case():
+    from conftest import inertia_cycloidal_load
+
+    load = energy_load(inertia_cycloidal_load)
+    motors = energy_motors()
+    return load, motors, discrete_selection(load, motors, Settings())
+
+
+OBJECTIVES = [
+    ("rms_torque", "beta_rms", "m_rms_nm"),
+    ("motor_energy", "beta_e_mot", "e_mot_j"),
+    ("motor_energy_linear", "beta_e_mot_linear", "e_mot_linear_j"),
+    ("total_energy", "beta_e_tot", "e_tot_j"),
+    ("peak_torque", "beta_peak", "m_peak_nm"),
+]
+
+
+@pytest.mark.parametrize(("objective", "key_beta", "key_value"), OBJECTIVES)
+def test_ipopt_optimum_matches_brute_force(energy_case, objective, key_beta, key_value):
+    """Each Pyomo/Ipopt optimum against a brute-force 1-D scan of the same objective: 1e-4 relative."""
+    load, motors, entries = energy_case
+    checked = 0
+    for m, e in zip(motors, entries, strict=True):
+        beta = getattr(e, key_beta)
+        if beta is None:
+            assert not e.feasible and objective in ("motor_energy", "total_energy")
+            continue
+        lo, hi = (e.beta_min, e.beta_max) if e.feasible else (e.beta_rms / 100, e.beta_rms * 100)
+        if objective in ("motor_energy", "total_energy"):  # trimmed by the saturation torque when needed
+            assert lo <= beta <= hi
+
+        def f(b, m=m):
+            return objective_curve(load, m, objective, b)
+
+        b_scan, f_scan = brute_force(f, lo, hi)
+        value = getattr(e, key_value)
+        assert value == pytest.approx(float(f(np.array([beta]))[0]), rel=1e-12)
+        assert value == pytest.approx(f_scan, rel=1e-4)
+        assert value <= f_scan * (1 + 1e-9) + 1e-12  # not worse than the scan
+        assert beta == pytest.approx(b_scan, rel=1e-3)  # flat at the optimum: beta to 1e-3
+        checked += 1
+    assert checked == sum(e.feasible for e in entries) >= 10 or objective not in ("motor_energy", "total_energy")
+    assert checked >= 10
+
+
+def test_linear_energy_is_the_quartic_root(energy_case):
+    """eq. 4.29: beta*_Emot (linear model) is the positive root of 2 W b^4 + Q b^3 - 2 U."""
+    load, motors, entries = energy_case
+    for m, e in zip(motors, entries, strict=True):
+        cm, _ = dm.current_model(m, "linear")
+        W, Q, _S, U = dm.linear_energy_coefficients(load, m.J_m_kg_m2, m.b_m, cm)
+        root = dm.quartic_root(W, Q, U)
+        assert 2 * W * root**4 + Q * root**3 - 2 * U == pytest.approx(0.0, abs=1e-12 * U)
+        lo, hi = (e.beta_min, e.beta_max) if e.feasible else (e.beta_rms / 100, e.beta_rms * 100)
+        assert e.beta_e_mot_linear == pytest.approx(np.clip(root, lo, hi), rel=1e-6)
+        # E = b^2 W + b Q + S + U / b^2 is the sampled energy (eq. 4.28)
+        b = e.beta_e_mot_linear
+        assert b**2 * W + b * Q + _S + U / b**2 == pytest.approx(e.e_mot_linear_j, rel=1e-10)
+
+
+def test_linear_energy_without_iron_and_damping_is_beta_rms(make_inertia_load):
+    """Sec. 4.3.2: with q = 0 and b_m = 0, beta*_Emot = beta*_Mrms (int omega_dot omega dt = 0)."""
+    load = energy_load(make_inertia_load)
+    entries = discrete_selection(load, energy_motors(iron=False), Settings())
+    for m, e in zip(energy_motors(iron=False), entries, strict=True):
+        cm, _ = dm.current_model(m, "linear")
+        W, Q, _S, U = dm.linear_energy_coefficients(load, m.J_m_kg_m2, 0.0, cm)
+        assert Q == 0.0
+        # closed forms: the rectangle rule leaves mean(omega_dot omega) ~ 1e-13 of W, not exactly 0
+        assert dm.quartic_root(W, Q, U) == pytest.approx(dm.rms_moments(load, m.J_m_kg_m2).beta_star, rel=1e-10)
+        # Ipopt's optima (tol 1e-12): the same
+        assert e.beta_e_mot_linear == pytest.approx(e.beta_rms, rel=1e-8)
+
+
+def test_quadratic_model_moves_the_energy_optimum(energy_case):
+    """Sec. 4.3.4 (M9): the quadratic model's optimum differs from the linear one; both differ from
+    beta*_Mrms once iron losses are in (eq. 4.29, q > 0 lowers the root)."""
+    _, _, entries = energy_case
+    for e in entries:
+        if e.feasible:
+            assert e.beta_e_mot_linear < e.beta_rms
+            assert abs(e.beta_e_mot - e.beta_e_mot_linear) > 1e-4 * e.beta_e_mot
+            assert e.e_tot_j > e.e_mot_j  # inverter losses are positive
+
+
+def test_saturation_limits_the_energy_range(make_inertia_load):
+    """A motor whose quadratic model saturates inside the admissible range: energies only where
+    max |M| <= M_sat = -k_t1^2 / (4 k_t2) (eq. 3.20), the curve is NaN beyond."""
+    load = energy_load(make_inertia_load)
+    base = energy_motors()[4]  # M5
+    (e0,) = discrete_selection(load, [base], Settings())
+    peak = [np.max(np.abs(dm.ideal_torque(load, base, b))) for b in (e0.beta_min, e0.beta_rms, e0.beta_max)]
+    m_sat = 0.5 * (peak[1] + min(peak[0], peak[2]))  # saturates towards the ends of the range
+    m = MotorModel(**{**base.__dict__, "k_t2": -(base.k_t1**2) / (4 * m_sat), "name": "M5-sat"})
+    (e,) = discrete_selection(load, [m], Settings())
+    assert e.feasible and e.beta_e_mot is not None
+    assert any("saturation" in msg for msg in e.messages)
+    peak_at_opt = np.max(np.abs(dm.ideal_torque(load, m, e.beta_e_mot)))
+    assert peak_at_opt <= m_sat
+    curve = objective_curve(load, m, "motor_energy", np.array([e.beta_min, e.beta_e_mot, e.beta_max]))
+    peaks = [np.max(np.abs(dm.ideal_torque(load, m, b))) for b in (e.beta_min, e.beta_max)]
+    assert any(p > m_sat for p in peaks)
+    for b, p, v in zip((e.beta_min, e.beta_max), peaks, curve[[0, 2]], strict=True):
+        assert np.isnan(v) == (p > m_sat), b
+
+
+def test_skipped_analyses_are_honoured(make_inertia_load):
+    load = energy_load(make_inertia_load)
+    base = energy_motors()[8]
+    no_inv = MotorModel(**{**base.__dict__, "name": "no-inverter", "inverter": None})
+    skipped = MotorModel(**{**base.__dict__, "name": "skipped", "skipped": {"motor_energy": "no R in catalog"}})
+    no_j = MotorModel(name="no-J", M_n_nm=5.0)
+    e1, e2, e3 = discrete_selection(load, [no_inv, skipped, no_j], Settings())
+    assert e1.e_mot_j is not None and e1.e_tot_j is None and any("inverter" in m for m in e1.messages)
+    assert e2.e_mot_j is None and any("no R in catalog" in m for m in e2.messages)
+    assert e2.m_rms_nm is not None
+    assert e3.m_rms_nm is None and e3.beta_peak is None and any("J_m" in m for m in e3.messages)
+    assert e3.as_json()["feasible"] is False
+
+
+def test_solver_failure_is_reported_per_motor(make_inertia_load):
+    load = energy_load(make_inertia_load)
+    motors = energy_motors()[7:10]
+    entries = discrete_selection(load, motors, Settings(), solver_options={"max_iter": 1})
+    for e in entries:
+        j = e.as_json()
+        assert j["beta_rms"] is None and j["beta_e_mot"] is None and j["beta_peak"] is None
+        assert j["solver"] and all(not s["ok"] for s in j["solver"])
+        assert {s["objective"] for s in j["solver"]} >= {"rms_torque", "motor_energy", "total_energy", "peak_torque"}
+        assert any("Maximum_Iterations_Exceeded" in m for m in j["messages"])
+        # each failure is attributed to its motor: the joint solve was repeated per motor
+        assert all(s["motors"] == 1 for s in j["solver"])
+
+
+def test_entry_json_has_the_contract_keys(energy_case):
+    _, _, entries = energy_case
+    contract = [
+        "motor", "epsilon_w_s", "feasible", "beta_min", "beta_max", "beta_rms", "m_rms_nm",
+        "beta_e_mot", "e_mot_j", "beta_e_tot", "e_tot_j", "beta_peak", "m_peak_nm",
+    ]  # fmt: skip
+    j = entries[9].as_json()
+    assert list(j)[: len(contract)] == contract
+    assert {"solver", "messages", "beta_e_mot_linear"} <= set(j)
+    import json
+
+    json.dumps([e.as_json() for e in entries], allow_nan=False)
+
+
+def test_objective_curve_uses_the_shared_torque(energy_case):
+    load, motors, _ = energy_case
+    m = motors[9]
+    betas = np.array([0.8, 1.5, 3.0])
+    M = motor_torque(load, betas[:, None], m.J_m_kg_m2)
+    np.testing.assert_allclose(objective_curve(load, m, "rms_torque", betas), cycle_rms(M), rtol=1e-14)
+    np.testing.assert_allclose(objective_curve(load, m, "peak_torque", betas), np.abs(M).max(axis=1), rtol=1e-14)
+    with pytest.raises(ValueError, match="unknown objective"):
+        objective_curve(load, m, "price", betas)
+    with pytest.raises(ValueError, match="R_pp"):
+        objective_curve(load, thesis_motors()[9], "motor_energy", betas)

@@ -1,0 +1,288 @@
+"""Exact sweep of real motor x gearbox pairs (selection.sweep): hand computations and limits."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from servosize.electrical import InverterModel, MotorModel, electric_power
+from servosize.mechanics.gearbox_load import GearboxLoad
+from servosize.numerics import cycle_times
+from servosize.selection import discrete as dm
+from servosize.selection.sweep import CHECKS, gearbox_variants, sweep_pairs
+from servosize.spec import GearboxSpec, Settings
+
+T_C, N = 0.5, 1000
+A0 = 40.0  # acceleration amplitude [rad/s^2]
+J_L = 0.02  # load inertia [kg m^2]
+C0 = 1.5  # constant load torque [N m]
+
+
+def sine_load(const: float = C0) -> GearboxLoad:
+    """omega_dot = A0 sin(2 pi t / T_C), omega = A0 T_C / (2 pi) (1 - cos), A = J_L omega_dot + C0.
+
+    omega >= 0 everywhere, so the power A omega changes sign with A: direct and inverse flow.
+    """
+    t = cycle_times(T_C, N)
+    k = 2 * np.pi / T_C
+    wd = A0 * np.sin(k * t)
+    w = A0 / k * (1 - np.cos(k * t))
+    th = A0 / k * (t - np.sin(k * t) / k)
+    return GearboxLoad(t, T_C, th, w, wd, J_L * wd + const)
+
+
+INV = InverterModel("inv", I_max_a=12.0, f_s_hz=10e3, k_i0_w=4.0, k_i1_w_a=0.8, k_i2_w_a2=0.2)
+
+
+def motor(name: str, J_m: float, M_n: float, **kw) -> MotorModel:
+    base = dict(
+        name=name,
+        J_m_kg_m2=J_m,
+        M_n_nm=M_n,
+        M_max_nm=3 * M_n,
+        omega_max_rad_s=600.0,
+        k_t1=1.1,
+        k_t2=-0.004,
+        R_pp_ohm=2.0,
+        k_f1=2e-3,
+        k_f2=1e-6,
+        inverter=INV,
+    )
+    base.update(kw)
+    return MotorModel(**base)
+
+
+MOTORS = [motor("small", 1e-4, 0.8), motor("mid", 4e-4, 2.0), motor("big", 2e-3, 6.0)]
+GEARBOXES = [
+    GearboxSpec("G3", 3.0, J_in_kg_m2=2e-5, eta=0.95, n_in_max_rad_s=500.0, M_out_max_nm=6.0),
+    GearboxSpec("G5", 5.0, J_in_kg_m2=1e-5, eta=0.9),
+    GearboxSpec("G8", 8.0, J_in_kg_m2=5e-6, eta=0.92, n_in_max_rad_s=700.0),
+]
+
+
+def hand_torque(load: GearboxLoad, beta: float, J: float, eta: float) -> np.ndarray:
+    """eq. 4.1 / 4.2 written out per sample: direct flow A omega >= 0 divides by eta, inverse multiplies."""
+    out = np.empty(load.samples)
+    for k in range(load.samples):
+        A, w, wd = load.A[k], load.omega_l[k], load.omega_dot_l[k]
+        eta_hat = eta if A * w >= 0 else 1.0 / eta
+        out[k] = beta * J * wd + A / (beta * eta_hat)
+    return out
+
+
+@pytest.fixture(scope="module")
+def result():
+    return sweep_pairs(sine_load(), MOTORS, GEARBOXES, Settings(objective="total_energy"))
+
+
+def _pair(res, motor_name: str, gearbox_name: str) -> int:
+    for p in range(res.pairs):
+        e = res.entry(p)
+        if e["motor"] == motor_name and e["gearbox"] == gearbox_name:
+            return p
+    raise KeyError((motor_name, gearbox_name))
+
+
+def test_variants_flip_every_gearbox():
+    variants, skipped = gearbox_variants(GEARBOXES, allow_flipped=True)
+    assert not skipped and len(variants) == 6
+    flipped = {v.name: v for v in variants if v.flipped}
+    v = flipped["G5 (flipped)"]
+    assert v.beta == pytest.approx(1 / 5.0) and v.eta == 0.9
+    assert v.J_r_kg_m2 == pytest.approx(1e-5 * 5.0**2)  # J_in beta^2, sec. 5.2.1 footnote
+    variants, _ = gearbox_variants(GEARBOXES, allow_flipped=False)
+    assert len(variants) == 3
+
+
+def test_catalog_mirrored_rows_are_not_flipped_again():
+    cat = [GearboxSpec("R6", 3.0, 1.19e-5, 0.96), GearboxSpec("R5 (flip)", 0.333333, 1.07e-5, 0.96, flipped=True)]
+    variants, _ = gearbox_variants(cat, allow_flipped=True)
+    assert [v.name for v in variants] == ["R6", "R5 (flip)"]
+
+
+@pytest.mark.parametrize(
+    ("motor_name", "gearbox", "beta", "J_r"),
+    [
+        ("mid", "G5", 5.0, 1e-5),
+        ("big", "G3", 3.0, 2e-5),
+        ("mid", "G5 (flipped)", 1 / 5.0, 1e-5 * 25),
+        ("small", "G8 (flipped)", 1 / 8.0, 5e-6 * 64),
+    ],
+)
+def test_rms_and_peak_torque_by_hand(result, motor_name, gearbox, beta, J_r):
+    load = sine_load()
+    m = {x.name: x for x in MOTORS}[motor_name]
+    eta = {"G5": 0.9, "G3": 0.95, "G8": 0.92}[gearbox.split()[0]]
+    M = hand_torque(load, beta, m.J_m_kg_m2 + J_r, eta)
+    e = result.entry(_pair(result, motor_name, gearbox))
+    assert e["beta"] == pytest.approx(beta, rel=1e-15)
+    assert e["m_rms_nm"] == pytest.approx(np.sqrt(np.mean(M**2)), rel=1e-12)
+    assert e["m_peak_nm"] == pytest.approx(np.max(np.abs(M)), rel=1e-12)
+    assert e["omega_m_max_rad_s"] == pytest.approx(beta * 2 * A0 * T_C / (2 * np.pi), rel=1e-9)
+
+
+def test_rms_closed_form_pure_inertia():
+    """eta = 1, A = J_L omega_dot: M = omega_dot (beta J + J_L / beta), ||omega_dot||_2 = A0 / sqrt(2)."""
+    load = sine_load(const=0.0)
+    gb = [GearboxSpec("G4", 4.0, J_in_kg_m2=3e-5, eta=1.0)]
+    res = sweep_pairs(load, MOTORS[1:2], gb, Settings(allow_flipped_gearboxes=False))
+    J = 4e-4 + 3e-5
+    expected = A0 / np.sqrt(2) * (4.0 * J + J_L / 4.0)
+    assert res.entry(0)["m_rms_nm"] == pytest.approx(expected, rel=1e-12)
+    assert res.entry(0)["m_peak_nm"] == pytest.approx(A0 * (4.0 * J + J_L / 4.0), rel=1e-12)
+
+
+def test_limits_and_shafts(result):
+    load = sine_load()
+    w_max = float(np.max(np.abs(load.omega_l)))
+    # unflipped G3: the catalog input shaft is the motor shaft -> n_in_max bounds beta omega_max
+    p = _pair(result, "mid", "G3")
+    j = CHECKS.index("gearbox_speed")
+    assert result.check_value[p, j] == pytest.approx(3.0 * w_max)
+    assert result.check_limit[p, j] == 500.0
+    # flipped G3: the catalog input shaft is on the load side -> n_in_max bounds omega_l
+    pf = _pair(result, "mid", "G3 (flipped)")
+    assert result.check_value[pf, j] == pytest.approx(w_max)
+    # output torque: A for unflipped; motor-side torque into the gearbox for flipped (by hand)
+    k = CHECKS.index("gearbox_torque")
+    assert result.check_value[p, k] == pytest.approx(np.max(np.abs(load.A)))
+    beta = 1 / 3.0
+    into = hand_torque(load, beta, 2e-5 * 9, 0.95)  # J_r only: the rotor's own inertia is not in the gearbox
+    assert result.check_value[pf, k] == pytest.approx(np.max(np.abs(into)), rel=1e-12)
+    # G5 has neither limit: not applied, listed
+    e5 = result.entry(_pair(result, "mid", "G5"))
+    assert {"gearbox_speed", "gearbox_torque"} <= set(e5["unavailable_checks"])
+    # rms check uses M_n, speed check omega_max
+    e = result.entry(p)
+    assert e["margins"]["rms_torque"] == pytest.approx(1 - e["m_rms_nm"] / 2.0)
+    assert e["margins"]["speed"] == pytest.approx(1 - e["omega_m_max_rad_s"] / 600.0)
+
+
+def test_violations_match_hand_checks(result):
+    for p in range(result.pairs):
+        e = result.entry(p)
+        m = {x.name: x for x in MOTORS}[e["motor"]]
+        expected = set()
+        if e["m_rms_nm"] > m.M_n_nm:
+            expected.add("rms_torque")
+        if e["m_peak_nm"] > m.M_max_nm:
+            expected.add("peak_torque")
+        if e["omega_m_max_rad_s"] > m.omega_max_rad_s:
+            expected.add("speed")
+        if e["m_peak_nm"] > m.k_t1**2 / (4 * 0.004):
+            expected.add("saturation")
+        if e["i_peak_a"] is not None and e["i_peak_a"] > INV.I_max_a:
+            expected.add("inverter_current")
+        gb_checks = {"gearbox_speed", "gearbox_torque"}
+        assert set(e["violations"]) - gb_checks == expected, e
+        assert e["feasible"] == (not e["violations"])
+
+
+def test_energy_matches_the_electrical_model(result):
+    """Sweep energies (moment forms) against electrical.electric_power integrated per sample."""
+    load = sine_load()
+    p = _pair(result, "mid", "G5 (flipped)")
+    prof = result.profiles(p)
+    m = MOTORS[1]
+    pw = electric_power(prof["M [N m]"], prof["omega_m [rad/s]"], m)
+    e = result.entry(p)
+    assert e["e_mot_j"] == pytest.approx(np.mean(pw.p_el_w) * T_C, rel=1e-12)
+    assert e["e_tot_j"] == pytest.approx(np.mean(pw.p_el_tot_w) * T_C, rel=1e-12)
+    assert e["i_rms_a"] == pytest.approx(np.sqrt(np.mean(pw.current_a**2)), rel=1e-12)
+    # energy balance of the profiles: electric energy = mechanical work + losses
+    lhs = np.mean(prof["P_el [W]"])
+    rhs = np.mean(prof["P_m [W]"] + prof["P_Cu [W]"] + prof["P_Fe [W]"] + prof["P_inv [W]"])
+    assert lhs == pytest.approx(rhs, rel=1e-14)
+    assert np.sqrt(np.mean(prof["M [N m]"] ** 2)) == pytest.approx(e["m_rms_nm"], rel=1e-14)
+    assert set(prof) >= {"t [s]", "theta_m [rad]", "omega_dot_m [rad/s^2]", "I [A]", "P_inv [W]"}
+    assert prof["theta_m [rad]"] == pytest.approx(0.2 * load.theta_l)
+
+
+def test_ideal_gearbox_pair_equals_the_discrete_route():
+    load = sine_load()
+    gb = [GearboxSpec("ideal", 2.5, J_in_kg_m2=0.0, eta=1.0)]
+    res = sweep_pairs(load, MOTORS[1:2], gb, Settings(allow_flipped_gearboxes=False))
+    e = res.entry(0)
+    for objective, key in (("motor_energy", "e_mot_j"), ("total_energy", "e_tot_j"), ("rms_torque", "m_rms_nm")):
+        ref = dm.objective_curve(load, MOTORS[1], objective, np.array([2.5]))[0]
+        assert e[key] == pytest.approx(ref, rel=1e-12)
+
+
+def test_ranking_best_and_json(result):
+    obj = result.objective_values()
+    ranked = obj[result.ranking]
+    assert np.all(np.diff(ranked) >= 0)
+    assert all(result.feasible[result.ranking])
+    best = result.best_json()
+    e = result.entry(result.ranking[0])
+    assert best == {"motor": e["motor"], "gearbox": e["gearbox"], "beta": e["beta"], "objective": "total_energy",
+                    "value": e["e_tot_j"]}  # fmt: skip
+    assert result.status == "ok"
+    entries = result.as_json()
+    json.dumps(entries, allow_nan=False)
+    contract = ["motor", "gearbox", "beta", "flipped", "feasible", "violations", "m_rms_nm", "m_peak_nm",
+                "omega_m_max_rad_s", "e_mot_j", "e_tot_j", "objective"]  # fmt: skip
+    assert list(entries[0])[: len(contract)] == contract
+    assert len(entries) == len(MOTORS) * 6
+
+
+def test_infeasible_axis_lists_closest():
+    res = sweep_pairs(sine_load(), [motor("tiny", 1e-4, 0.1)], GEARBOXES, Settings())
+    assert res.status == "infeasible" and res.best_json() is None and res.ranking.size == 0
+    assert 1 <= len(res.closest) <= 5
+    worst = [c["worst_violation"] for c in res.closest]
+    assert worst == sorted(worst) and worst[0] > 0
+    # the closest breaks exactly the limits its entry reports, by value / limit - 1
+    c = res.closest[0]
+    p = _pair(res, c["motor"], c["gearbox"])
+    assert set(c["violations"]) == set(res.entry(p)["violations"])
+    for name, excess in c["violations"].items():
+        j = CHECKS.index(name)
+        assert excess == pytest.approx(res.check_value[p, j] / res.check_limit[p, j] - 1)
+    # every other pair is worse or equal
+    others = [max(res.check_value[q, j] / res.check_limit[q, j] - 1 for j in range(len(CHECKS)) if res.available[q, j])
+              for q in range(res.pairs)]  # fmt: skip
+    assert worst[0] == pytest.approx(min(others))
+
+
+def test_missing_catalog_values_are_not_invented():
+    gbs = [*GEARBOXES, GearboxSpec("noJ", 4.0, J_in_kg_m2=None, eta=0.9), GearboxSpec("noEta", 6.0, 1e-5, None)]
+    no_max = motor("noMmax", 4e-4, 2.0, M_max_nm=None, inverter=None)
+    no_r = motor("noR", 4e-4, 2.0, R_pp_ohm=None, skipped={"motor_energy": "R missing"})
+    no_j = MotorModel(name="noJm", M_n_nm=1.0)
+    res = sweep_pairs(sine_load(), [no_max, no_r, no_j], gbs, Settings(objective="motor_energy"))
+    reasons = {s.get("gearbox") or s.get("motor"): s["reason"] for s in res.skipped}
+    assert "J_in" in reasons["noJ"] and "eta" in reasons["noEta"] and "J_m" in reasons["noJm"]
+    names = {res.entry(p)["gearbox"] for p in range(res.pairs)}
+    assert not names & {"noJ", "noEta", "noJ (flipped)", "noEta (flipped)"}
+    e = res.entry(_pair(res, "noMmax", "G5"))
+    assert {"peak_torque", "inverter_current"} <= set(e["unavailable_checks"])
+    assert e["e_tot_j"] is None and e["e_mot_j"] is not None
+    e = res.entry(_pair(res, "noR", "G5"))
+    assert e["e_mot_j"] is None and e["objective"] is None and e["rank"] is None
+
+
+def test_inertia_ratio_and_continuous_curve():
+    """Inertia ratio (A_rms / omega_dot_rms) / beta^2 / J_m; warning above the limit."""
+    load = sine_load()
+    mom = load.moments()
+    res = sweep_pairs(load, MOTORS, GEARBOXES, Settings(inertia_ratio_limit=3.0))
+    for p in range(res.pairs):
+        e = res.entry(p)
+        m = {x.name: x for x in MOTORS}[e["motor"]]
+        ratio = mom.a_rms_nm / mom.omega_dot_rms_rad_s2 / e["beta"] ** 2 / m.J_m_kg_m2
+        assert e["inertia_ratio"] == pytest.approx(ratio, rel=1e-12)
+        assert ("inertia_ratio" in e["warnings"]) == (ratio > 3.0)
+        assert e["m_cont_at_rms_speed_nm"] is None  # the motors carry no P*_loss: eq. 3.37 unavailable
+    assert any("eq. 3.37" in msg for msg in res.messages)
+
+
+def test_chunking_gives_the_same_numbers():
+    load = sine_load()
+    a = sweep_pairs(load, MOTORS, GEARBOXES, Settings())
+    b = sweep_pairs(load, MOTORS, GEARBOXES, Settings(), max_chunk_bytes=8 * N * 6 * 2)  # 2 pairs per chunk
+    for key in a.values:  # BLAS reductions may differ in the last bit with the chunk shape
+        np.testing.assert_allclose(a.values[key], b.values[key], rtol=1e-13)
+    np.testing.assert_array_equal(a.ranking, b.ranking)
