@@ -205,7 +205,7 @@ def _select(spec: ProjectSpec, axis: AxisSpec, mech: Any, motors: list, base: di
         from servosize.selection.continuous import continuous_selection
 
         try:
-            cont = continuous_selection(load, motors, list(spec.catalogs.gearboxes), settings)
+            cont = continuous_selection(load, motors, list(spec.catalogs.gearboxes), settings, sweep=sweep)
             base["continuous"] = cont.as_json()
             continuous_plot = cont.plot
         except ServosizeError as exc:

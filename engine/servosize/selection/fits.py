@@ -1,0 +1,569 @@
+"""The continuous catalog of chapter 5: parameters of motors and gearboxes as smooth functions.
+
+The motors, ordered by rated torque, get the size index alpha_j = (j - 1)/(N - 1)
+(eq. 5.1); the gearboxes are indexed by their gear ratio beta_k, mirrored to 1/beta_k when
+flipped mounting is allowed (sec. 5.2.1), so beta spans [1/beta_max, beta_max]. Every
+parameter the objectives of sec. 5.3.1 need is fitted over alpha (motors) or over
+ln(beta) (gearboxes) by one of two smooth families (sec. 5.2.2, eq. 5.2):
+
+``polynomial``
+    xi(x) = p_n(u), least squares on the data (eq. 5.2);
+``exp_polynomial``
+    xi(x) = exp(p_n(u)), least squares on ln(xi): positive by construction, and the
+    natural model of a quantity spanning decades (J_m of Table 4.2 spans 3.5 decades).
+
+with u the variable mapped to [-1, 1] for conditioning. The family and the degree n are
+chosen per parameter by leave-one-out cross-validation: each catalog point is predicted
+by the fit of the others, and the candidate with the smallest RMS leave-one-out error wins
+(relative error for positive quantities, error over the data range otherwise; a candidate
+within 2 % of the best with fewer coefficients is preferred). A candidate whose values leave
+the physical range anywhere on the domain (checked on a dense grid) is rejected, so positive
+quantities stay positive and efficiencies stay in (0, 1].
+
+Why no splines (thesis Table 5.3 uses cubic splines for M_n, J_m, R, M_max, I_max, J_r):
+a piecewise cubic in an NLP needs either an if-then-else per piece, which CasADi's NL
+import rejects (``Expr_if``), or a smoothed truncated-power basis whose kinks make Ipopt's
+Hessian badly scaled. The exp-polynomial family reproduces the asymptotic shapes for which
+the thesis turned to splines (sec. 5.2.2: "the asymptotes are not correctly fitted by a
+polynomial curve") while staying analytic; the residuals at the catalog points are kept in
+every fit so the loss of interpolation is visible.
+
+This module is numpy only; ``ParameterFit.evaluate_t`` accepts the ``exp`` function of
+another algebra (Pyomo) so the NLP uses exactly the same formula.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from servosize.electrical.motor_model import MotorModel
+from servosize.spec import GearboxSpec
+
+Family = Literal["polynomial", "exp_polynomial"]
+Sign = Literal["positive", "nonnegative", "efficiency", "any"]
+Variable = Literal["alpha", "log_beta"]
+
+MAX_DEGREE = 5
+"""Highest polynomial degree tried (with N points, at most N - 2 for leave-one-out)."""
+_PREFER_SIMPLER = 0.02
+"""A candidate within this fraction of the best leave-one-out error and simpler wins."""
+_DENSE = 1001
+"""Points of the dense grid on which the physical range of a candidate is checked."""
+
+# Parameter name -> (unit, physical range). Names are the MotorModel / InverterModel fields.
+MOTOR_PARAMETERS: dict[str, tuple[str, Sign]] = {
+    "J_m_kg_m2": ("kg m^2", "positive"),
+    "M_n_nm": ("N m", "positive"),
+    "M_max_nm": ("N m", "positive"),
+    "omega_max_rad_s": ("rad/s", "positive"),
+    "I_max_a": ("A", "positive"),
+    "k_t1": ("N m/A", "positive"),
+    "k_t2": ("N m/A^2", "any"),
+    "R_pp_ohm": ("ohm", "positive"),
+    "k_f1": ("W s/rad", "nonnegative"),
+    "k_f2": ("W s^2/rad^2", "nonnegative"),
+    "b_m": ("N m s/rad", "nonnegative"),
+    "k_i0_w": ("W", "nonnegative"),
+    "k_i1_w_a": ("W/A", "any"),
+    "k_i2_w_a2": ("W/A^2", "nonnegative"),
+}
+GEARBOX_PARAMETERS: dict[str, tuple[str, Sign]] = {
+    "J_r_kg_m2": ("kg m^2", "nonnegative"),
+    "eta": ("-", "efficiency"),
+}
+
+
+@dataclass(frozen=True)
+class ParameterFit:
+    """One parameter of the continuous catalog as a smooth function (sec. 5.2.2).
+
+    The value at a point is ``p(u)`` (``polynomial``) or ``exp(p(u))`` (``exp_polynomial``),
+    ``u = (t - shift) / scale``, where ``t`` is alpha (motors) or ln(beta) (gearboxes) and
+    ``p(u) = sum_i coefficients[i] u^i``.
+
+    Attributes
+    ----------
+    name : str
+        Parameter (MotorModel / InverterModel field name, ``J_r_kg_m2`` or ``eta``).
+    unit : str
+        Unit of the values (SI).
+    variable : {"alpha", "log_beta"}
+        What ``t`` is.
+    family : {"polynomial", "exp_polynomial"}
+        Fit family.
+    degree : int
+        Polynomial degree n.
+    coefficients : tuple of float
+        Coefficients of p in increasing powers of u.
+    shift, scale : float
+        Map of t onto u.
+    x, y : ndarray
+        Catalog points: alpha_j or beta_k, and the parameter values there. [unit]
+    labels : tuple of str
+        Catalog names of the points.
+    residuals : ndarray
+        Fit minus data at the catalog points. [unit]
+    loo_error : float
+        RMS leave-one-out error of the chosen candidate (relative for positive quantities,
+        over the data range otherwise); NaN when there were too few points.
+    reason : str
+        Why this family and degree.
+    candidates : dict of str to float
+        Leave-one-out error of every admissible candidate (``"poly2"``, ``"exp_poly3"``...).
+    """
+
+    name: str
+    unit: str
+    variable: Variable
+    family: Family
+    degree: int
+    coefficients: tuple[float, ...]
+    shift: float
+    scale: float
+    x: np.ndarray
+    y: np.ndarray
+    labels: tuple[str, ...]
+    residuals: np.ndarray
+    loo_error: float
+    reason: str
+    candidates: dict[str, float] = field(default_factory=dict)
+
+    def evaluate_t(self, t: Any, exp: Callable[[Any], Any] = np.exp) -> Any:
+        """Value at ``t`` (alpha or ln beta); ``exp`` lets Pyomo expressions through."""
+        u = (t - self.shift) * (1.0 / self.scale)
+        p: Any = self.coefficients[-1]
+        for c in reversed(self.coefficients[:-1]):  # Horner
+            p = p * u + c
+        return exp(p) if self.family == "exp_polynomial" else p
+
+    def __call__(self, x: np.ndarray | float) -> np.ndarray:
+        """Value at alpha, or at beta for a gearbox fit (numpy). [unit]"""
+        x = np.asarray(x, dtype=float)
+        t = np.log(x) if self.variable == "log_beta" else x
+        return np.asarray(self.evaluate_t(t) + 0.0 * t)
+
+    @property
+    def relative_residuals(self) -> np.ndarray:
+        """Residuals over the data (NaN where the data is zero)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.y != 0.0, self.residuals / np.where(self.y != 0.0, self.y, 1.0), np.nan)
+
+    @property
+    def is_constant(self) -> bool:
+        """True for a degree-0 fit."""
+        return self.degree == 0
+
+    def as_json(self) -> dict[str, Any]:
+        """Plain description with residuals at the catalog points."""
+        rel = self.relative_residuals
+        return {
+            "parameter": self.name,
+            "unit": self.unit,
+            "variable": self.variable,
+            "family": self.family,
+            "degree": self.degree,
+            "coefficients": [float(c) for c in self.coefficients],
+            "shift": self.shift,
+            "scale": self.scale,
+            "loo_error": None if not np.isfinite(self.loo_error) else float(self.loo_error),
+            "reason": self.reason,
+            "points": [
+                {
+                    "name": n,
+                    "x": float(xv),
+                    "data": float(yv),
+                    "fit": float(yv + r),
+                    "residual": float(r),
+                    "relative_residual": None if not np.isfinite(rr) else float(rr),
+                }
+                for n, xv, yv, r, rr in zip(self.labels, self.x, self.y, self.residuals, rel, strict=True)
+            ],
+            "max_abs_relative_residual": None if not np.any(np.isfinite(rel)) else float(np.nanmax(np.abs(rel))),
+        }
+
+
+def _in_range(values: np.ndarray, sign: Sign) -> bool:
+    if not np.all(np.isfinite(values)):
+        return False
+    if sign == "positive":
+        return bool(np.all(values > 0.0))
+    if sign == "nonnegative":
+        return bool(np.all(values >= 0.0))
+    if sign == "efficiency":
+        return bool(np.all(values > 0.0) and np.all(values <= 1.0 + 1e-12))
+    return True
+
+
+def _polyfit(u: np.ndarray, z: np.ndarray, degree: int) -> np.ndarray:
+    """Least-squares coefficients (increasing powers) of eq. 5.2, by a stable lstsq."""
+    V = np.vander(u, degree + 1, increasing=True)
+    coef, *_ = np.linalg.lstsq(V, z, rcond=None)
+    return coef
+
+
+def _polyval(coef: np.ndarray, u: np.ndarray) -> np.ndarray:
+    return np.polynomial.polynomial.polyval(u, coef)
+
+
+def fit_parameter(
+    name: str,
+    x: np.ndarray,
+    y: np.ndarray,
+    *,
+    unit: str = "",
+    sign: Sign = "any",
+    variable: Variable = "alpha",
+    domain: tuple[float, float] = (0.0, 1.0),
+    labels: Sequence[str] = (),
+    max_degree: int = MAX_DEGREE,
+) -> ParameterFit:
+    """Fit one parameter over alpha or ln(beta), family and degree by leave-one-out.
+
+    Parameters
+    ----------
+    name, unit : str
+        Parameter name and unit (for reports).
+    x : ndarray
+        alpha_j (``variable="alpha"``) or beta_k (``"log_beta"``), at least one point.
+    y : ndarray
+        Parameter values at x. [unit]
+    sign : {"positive", "nonnegative", "efficiency", "any"}
+        Physical range the fit must respect on the whole domain.
+    variable : {"alpha", "log_beta"}
+        Independent variable.
+    domain : (float, float)
+        Domain of x (alpha or beta) on which the range is checked.
+    labels : sequence of str
+        Names of the points.
+    max_degree : int
+        Highest degree tried.
+
+    Returns
+    -------
+    ParameterFit
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.shape != y.shape or x.ndim != 1 or x.size == 0:
+        raise ValueError(f"fit {name}: need matching 1-D x, y with at least one point")
+    t = np.log(x) if variable == "log_beta" else x
+    lo, hi = (np.log(domain[0]), np.log(domain[1])) if variable == "log_beta" else domain
+    lo, hi = min(lo, float(t.min())), max(hi, float(t.max()))
+    shift = 0.5 * (lo + hi)
+    scale = 0.5 * (hi - lo) if hi > lo else 1.0
+    u = (t - shift) / scale
+    u_dense = np.linspace(-1.0, 1.0, _DENSE)
+    n = x.size
+    positive_data = bool(np.all(y > 0.0))
+    if sign in ("positive", "efficiency") and not positive_data:
+        raise ValueError(f"fit {name}: {sign} quantity with non-positive data {y.min()!r}")
+    if sign == "nonnegative" and np.any(y < 0.0):
+        raise ValueError(f"fit {name}: non-negative quantity with negative data {y.min()!r}")
+    # leave-one-out error metric: relative for positive data, else over the data range
+    span = float(np.max(np.abs(y))) if np.any(y != 0.0) else 1.0
+
+    def metric(pred: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return (pred - y[idx]) / y[idx] if positive_data else (pred - y[idx]) / span
+
+    families: list[Family] = ["polynomial"]
+    if positive_data and sign != "efficiency":
+        families.append("exp_polynomial")
+    top = max(0, min(max_degree, n - 2))
+    if np.ptp(y) == 0.0:
+        top = 0  # constant data: a constant fits exactly
+    candidates: dict[str, tuple[float, Family, int, np.ndarray]] = {}
+    for fam in families:
+        z = np.log(y) if fam == "exp_polynomial" else y
+        for deg in range(top + 1):
+            coef = _polyfit(u, z, deg)
+            dense = _polyval(coef, u_dense)
+            if fam == "exp_polynomial":
+                if np.max(dense) > 700.0:
+                    continue
+                dense = np.exp(dense)
+            if not _in_range(dense, sign):
+                continue
+            if n >= 3 and deg <= n - 2:
+                errs = np.empty(n)
+                for i in range(n):
+                    keep = np.arange(n) != i
+                    c_i = _polyfit(u[keep], z[keep], deg)
+                    p_i = _polyval(c_i, u[i : i + 1])
+                    pred = np.exp(p_i) if fam == "exp_polynomial" else p_i
+                    errs[i] = metric(pred, np.array([i]))[0]
+                loo = float(np.sqrt(np.mean(errs**2)))
+            else:
+                loo = float("nan")
+            key = f"{'exp_poly' if fam == 'exp_polynomial' else 'poly'}{deg}"
+            candidates[key] = (loo, fam, deg, coef)
+    if not candidates:  # cannot happen for a constant with data in range; guard anyway
+        raise ValueError(f"fit {name}: no admissible candidate")
+    finite = {k: v for k, v in candidates.items() if np.isfinite(v[0])}
+    if finite:
+        best = min(v[0] for v in finite.values())
+        admissible = [(v[2], 0 if v[1] == "polynomial" else 1, k) for k, v in finite.items()
+                      if v[0] <= best * (1.0 + _PREFER_SIMPLER) + 1e-15]
+        key = min(admissible)[2]
+        loo, fam, deg, coef = candidates[key]
+        reason = (
+            f"smallest leave-one-out error ({loo:.3g}{' relative' if positive_data else ' of range'}) among "
+            f"{len(finite)} admissible candidates (simpler preferred within {100 * _PREFER_SIMPLER:.0f} %)"
+        )
+        if np.ptp(y) == 0.0:
+            reason = "constant data"
+    else:
+        key = min(candidates, key=lambda k: (candidates[k][2], k))
+        loo, fam, deg, coef = candidates[key]
+        reason = f"only {n} point(s): lowest admissible degree, no cross-validation possible"
+    model = _polyval(coef, u)
+    fitted = np.exp(model) if fam == "exp_polynomial" else model
+    return ParameterFit(
+        name=name,
+        unit=unit,
+        variable=variable,
+        family=fam,
+        degree=deg,
+        coefficients=tuple(float(c) for c in coef),
+        shift=float(shift),
+        scale=float(scale),
+        x=x,
+        y=y,
+        labels=tuple(labels) if labels else tuple(str(i) for i in range(n)),
+        residuals=fitted - y,
+        loo_error=loo,
+        reason=reason,
+        candidates={k: v[0] for k, v in candidates.items()},
+    )
+
+
+def constant_fit(name: str, value: float, *, unit: str = "", variable: Variable = "alpha", reason: str) -> ParameterFit:
+    """A parameter that no catalog entry gives, held at a documented constant."""
+    return ParameterFit(
+        name=name,
+        unit=unit,
+        variable=variable,
+        family="polynomial",
+        degree=0,
+        coefficients=(float(value),),
+        shift=0.0,
+        scale=1.0,
+        x=np.empty(0),
+        y=np.empty(0),
+        labels=(),
+        residuals=np.empty(0),
+        loo_error=float("nan"),
+        reason=reason,
+    )
+
+
+@dataclass(frozen=True)
+class GearboxPoint:
+    """One real gearbox on the beta axis (a catalog row, or its mirror when flipped).
+
+    ``gearbox`` is the catalog row as given; ``flipped`` says whether this point is that
+    row mounted backwards (sec. 5.2.1), ratio 1/ratio and inertia J_in beta^2 (footnote 2).
+    """
+
+    name: str
+    beta: float
+    J_r_kg_m2: float | None
+    eta: float | None
+    flipped: bool
+    gearbox: GearboxSpec
+
+
+@dataclass(frozen=True)
+class ContinuousCatalog:
+    """Motors and gearboxes as smooth functions of (alpha, beta) (sec. 5.2).
+
+    Attributes
+    ----------
+    motors : tuple of MotorModel
+        Motors in size order (alpha_j increasing).
+    alpha : ndarray
+        alpha_j of eq. 5.1.
+    motor_fits : dict of str to ParameterFit
+        Fitted motor (and matched-inverter, sec. 5.6.1) parameters over alpha.
+    gearboxes : tuple of GearboxPoint
+        Gearboxes on the beta axis, beta increasing.
+    beta_bounds : (float, float)
+        Domain of beta (sec. 5.2.2).
+    gearbox_fits : dict of str to ParameterFit
+        ``J_r_kg_m2`` and ``eta`` over ln(beta).
+    missing : dict of str to str
+        Parameter -> why it has no fit (no catalog entry gives it).
+    excluded : dict of str to str
+        Catalog motor -> why it is not on the size index.
+    ideal_gearbox : bool
+        J_r = 0 and eta = 1 (chapter 4) instead of the gearbox fits.
+    """
+
+    motors: tuple[MotorModel, ...]
+    alpha: np.ndarray
+    motor_fits: dict[str, ParameterFit]
+    gearboxes: tuple[GearboxPoint, ...]
+    beta_bounds: tuple[float, float]
+    gearbox_fits: dict[str, ParameterFit]
+    missing: dict[str, str]
+    excluded: dict[str, str]
+    ideal_gearbox: bool = False
+
+    def has(self, name: str) -> bool:
+        """True when the parameter has a fit (motor or gearbox)."""
+        return name in self.motor_fits or name in self.gearbox_fits
+
+    def motor_at(self, alpha: float) -> dict[str, Any]:
+        """The virtual motor at ``alpha``: every fitted parameter and the bracketing motors."""
+        out: dict[str, Any] = {name: float(f(alpha)) for name, f in self.motor_fits.items()}
+        j = int(np.clip(np.searchsorted(self.alpha, alpha), 1, len(self.alpha) - 1))
+        out["between"] = [self.motors[j - 1].name, self.motors[j].name]
+        return out
+
+    def fits_json(self) -> list[dict[str, Any]]:
+        """Every fit with its residuals (extension of the ``continuous`` block)."""
+        return [f.as_json() for f in (*self.motor_fits.values(), *self.gearbox_fits.values())]
+
+
+def _motor_value(m: MotorModel, name: str) -> float | None:
+    """One motor's value of a parameter; inverter coefficients come from the matched inverter."""
+    if name.startswith("k_i"):
+        inv = m.inverter
+        return None if inv is None else float(getattr(inv, name))
+    if name in ("k_t1", "k_t2") and m.k_t1 is None and m.k_t_nm_a is not None:
+        # linear torque-current model (eq. 3.15) where the quadratic one is missing
+        return float(m.k_t_nm_a) if name == "k_t1" else 0.0
+    v = getattr(m, name)
+    return None if v is None else float(v)
+
+
+def order_motors(motors: Sequence[MotorModel]) -> tuple[tuple[MotorModel, ...], dict[str, str]]:
+    """Motors ordered by rated torque (sec. 5.1); those without M_n are excluded with a reason."""
+    placed = [m for m in motors if m.M_n_nm is not None and np.isfinite(m.M_n_nm) and m.M_n_nm > 0]
+    excluded = {m.name: "no rated torque M_n: cannot be placed on the size index (sec. 5.1)"
+                for m in motors if m not in placed}
+    placed.sort(key=lambda m: (m.M_n_nm, m.J_m_kg_m2 if m.J_m_kg_m2 is not None else 0.0, m.name))
+    return tuple(placed), excluded
+
+
+def gearbox_points(gearboxes: Sequence[GearboxSpec], allow_flipped: bool) -> tuple[GearboxPoint, ...]:
+    """Gearboxes on the beta axis (sec. 5.2.1), mirrored when flipped mounting is allowed.
+
+    A catalog row already marked ``flipped`` is used as given (and dropped when flipping is
+    not allowed); an unflipped row gets a mirror (1/beta, J_in beta^2, same eta) unless the
+    catalog already holds a flipped row with that ratio.
+    """
+    pts: list[GearboxPoint] = []
+    for g in gearboxes:
+        if g.ratio is None or not np.isfinite(g.ratio) or g.ratio <= 0:
+            continue
+        if g.flipped and not allow_flipped:
+            continue
+        pts.append(GearboxPoint(g.name, float(g.ratio), g.J_in_kg_m2, g.eta, bool(g.flipped), g))
+    if allow_flipped:
+        flipped_ratios = [p.beta for p in pts if p.flipped]
+        for g in gearboxes:
+            if g.flipped or g.ratio is None or not np.isfinite(g.ratio) or g.ratio <= 0:
+                continue
+            r = 1.0 / float(g.ratio)
+            if any(abs(fr * float(g.ratio) - 1.0) <= 1e-5 for fr in flipped_ratios):
+                continue  # the catalog lists this mirror itself (Table 5.2); same rule as selection.sweep
+            J = None if g.J_in_kg_m2 is None else float(g.J_in_kg_m2) * float(g.ratio) ** 2
+            pts.append(GearboxPoint(f"{g.name} (flipped)", r, J, g.eta, True, g))
+    pts.sort(key=lambda p: (p.beta, p.name))
+    return tuple(pts)
+
+
+def build_catalog(
+    motors: Sequence[MotorModel],
+    gearboxes: Sequence[GearboxSpec],
+    *,
+    allow_flipped: bool = True,
+    ideal_gearbox: bool = False,
+    max_degree: int = MAX_DEGREE,
+) -> ContinuousCatalog:
+    """Build the continuous catalog (sec. 5.2): size index, fits and beta domain.
+
+    Parameters
+    ----------
+    motors : sequence of MotorModel
+        Catalog motors (any order); at least 3 with M_n are needed for a fit over alpha.
+    gearboxes : sequence of GearboxSpec
+        Catalog gearboxes (at least one).
+    allow_flipped : bool
+        Mirror the gearboxes to beta < 1 (sec. 5.2.1).
+    ideal_gearbox : bool
+        Use J_r = 0, eta = 1 (chapter 4); the beta domain still comes from the catalog.
+    max_degree : int
+        Highest polynomial degree tried per fit.
+
+    Returns
+    -------
+    ContinuousCatalog
+
+    Raises
+    ------
+    ValueError
+        Fewer than 3 motors with a rated torque, or no gearbox with a positive ratio.
+    """
+    ordered, excluded = order_motors(motors)
+    if len(ordered) < 3:
+        raise ValueError(f"continuous catalog needs at least 3 motors with a rated torque, got {len(ordered)}")
+    N = len(ordered)
+    alpha = np.arange(N) / (N - 1)  # eq. 5.1
+    fits: dict[str, ParameterFit] = {}
+    missing: dict[str, str] = {}
+    for name, (unit, sign) in MOTOR_PARAMETERS.items():
+        vals = [_motor_value(m, name) for m in ordered]
+        have = np.array([v is not None and np.isfinite(v) for v in vals])
+        if not have.any():
+            missing[name] = "no catalog motor gives it"
+            continue
+        y = np.array([v for v in vals if v is not None and np.isfinite(v)], dtype=float)
+        if name == "b_m" and np.all(y == 0.0):
+            missing[name] = "zero for every motor (catalogs do not give damping, eq. 5.5)"
+            continue
+        if sign == "nonnegative" and np.any(y < 0):
+            sign = "any"
+        fits[name] = fit_parameter(
+            name, alpha[have], y, unit=unit, sign=sign, variable="alpha",
+            labels=[m.name for m, h in zip(ordered, have, strict=True) if h], max_degree=max_degree,
+        )
+    pts = gearbox_points(gearboxes, allow_flipped)
+    if not pts:
+        raise ValueError("continuous catalog needs at least one gearbox with a positive ratio")
+    betas = np.array([p.beta for p in pts])
+    bounds = (float(betas.min()), float(betas.max()))
+    if bounds[1] <= bounds[0]:  # a single ratio: give beta a decade around it
+        bounds = (bounds[0] / np.sqrt(10.0), bounds[1] * np.sqrt(10.0))
+    gfits: dict[str, ParameterFit] = {}
+    for name, attr in (("J_r_kg_m2", "J_r_kg_m2"), ("eta", "eta")):
+        unit, sign = GEARBOX_PARAMETERS[name]
+        sel = [p for p in pts if getattr(p, attr) is not None and np.isfinite(getattr(p, attr))]
+        if ideal_gearbox:
+            continue
+        if not sel:
+            missing[name] = "no catalog gearbox gives it: " + ("J_r = 0" if name == "J_r_kg_m2" else "eta = 1")
+            gfits[name] = constant_fit(name, 0.0 if name == "J_r_kg_m2" else 1.0, unit=unit,
+                                       variable="log_beta", reason=missing[name])
+            continue
+        y = np.array([float(getattr(p, attr)) for p in sel])
+        s: Sign = "positive" if (sign == "nonnegative" and np.all(y > 0)) else sign
+        gfits[name] = fit_parameter(
+            name, np.array([p.beta for p in sel]), y, unit=unit, sign=s, variable="log_beta",
+            domain=bounds, labels=[p.name for p in sel], max_degree=max_degree,
+        )
+    return ContinuousCatalog(
+        motors=ordered,
+        alpha=alpha,
+        motor_fits=fits,
+        gearboxes=pts,
+        beta_bounds=bounds,
+        gearbox_fits=gfits,
+        missing=missing,
+        excluded=excluded,
+        ideal_gearbox=ideal_gearbox,
+    )

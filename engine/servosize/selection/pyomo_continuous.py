@@ -1,0 +1,501 @@
+"""The continuous selection NLP of sec. 5.3 as a Pyomo model (solved by ``selection.solver``).
+
+Variables: the size index ``alpha`` in [0, 1] and ``y = ln(beta)`` in [ln beta_min, ln beta_max]
+(log space: the objectives are nearly symmetric in ln beta, eq. 4.13, and beta spans two
+decades). The fitted parameters are written inline as functions of (alpha, y)
+(``fits.ParameterFit.evaluate_t`` with Pyomo's ``exp``). The motor torque of eq. 5.4 is
+linear in four coefficients
+
+    M_k = c_1 omega_dot_k + c_2 omega_k + c_3 A_k d_k + c_4 A_k (1 - d_k),
+    c = (beta (J_m + J_r), beta b_m, 1 / (beta eta), eta / beta),
+
+with d_k the per-sample direct-flow switch of eq. 4.2 (a constant of the load, precomputed
+as parameters). Optionally (``node_aux``) c and (k_t1, k_t2), which enter every quadrature
+node of the energy objectives, become auxiliary variables bounded to their range over the
+domain and tied to their definitions by equality constraints (shorter expressions, weaker
+convergence; off by default).
+
+Exact reductions that keep the model small:
+
+- M_rms^2 = c^T G c with the Gram matrix G = mean(phi phi^T) of the sample basis
+  phi = (omega_dot, omega, A d, A (1 - d)): eq. 5.6 with the efficiency switch per sample.
+- The mechanical and iron energies are cycle means of products times powers of beta, and
+  the leading part of the copper losses, 1.5 R M^2 / k_t1^2, is c^T G c too.
+- max_k |M_k| of a quantity linear in c is attained at a vertex of the convex hull of the
+  points phi_k, so the peak-torque constraints (eq. 5.15b), the epigraph of the peak
+  objective and the torque-saturation guard need only those samples; ``continuous`` goes
+  further and imposes them on a small working set of samples, adding any sample the exact
+  check finds extreme and re-solving (an exact active-set loop).
+
+Only the remainder of the copper losses, I^2 - M^2/k_t1^2, and the |I| term of the inverter
+losses have no moment form; they use ``ENERGY_NODES`` quadrature nodes (a coarser periodic
+rectangle rule; the reported values are always re-evaluated on every sample). The current of
+the quadratic model, I = 2|M| / (k_t1 + sqrt(k_t1^2 + 4 k_t2 |M|)) (eq. 3.20), is written with
+|M| as sqrt(M^2 + eps^2) and the square root's argument kept positive by a smooth positive
+part (CasADi's NL import has no if-then-else, and ``abs`` stalls Ipopt).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pyomo.environ as pyo
+from scipy.spatial import ConvexHull, QhullError
+
+from servosize.mechanics.gearbox_load import GearboxLoad
+from servosize.selection.fits import ContinuousCatalog, ParameterFit
+from servosize.spec import Objective
+
+# Parameters each objective needs (beyond J_m and the gearbox fits); optional ones default to 0.
+REQUIRED: dict[str, tuple[str, ...]] = {
+    "rms_torque": ("J_m_kg_m2", "M_n_nm"),
+    "peak_torque": ("J_m_kg_m2", "M_n_nm"),
+    "motor_energy": ("J_m_kg_m2", "M_n_nm", "k_t1", "R_pp_ohm", "k_f1"),
+    "total_energy": ("J_m_kg_m2", "M_n_nm", "k_t1", "R_pp_ohm", "k_f1", "k_i0_w", "k_i1_w_a", "k_i2_w_a2"),
+}
+OPTIONAL_ZERO: dict[str, tuple[str, ...]] = {
+    "rms_torque": ("b_m",),
+    "peak_torque": ("b_m",),
+    "motor_energy": ("b_m", "k_t2", "k_f2"),
+    "total_energy": ("b_m", "k_t2", "k_f2"),
+}
+ABS_EPS_REL = 1e-6
+"""|M| ~ sqrt(M^2 + eps^2), eps = ABS_EPS_REL x the load's torque scale."""
+ENERGY_NODES = 48
+"""Default quadrature nodes S for the current terms of the energy objectives."""
+SQRT_EPS_REL = 1e-3
+"""Smooth positive part of k_t1^2 + 4 k_t2 |M|, width SQRT_EPS_REL x k_t1^2."""
+
+
+@dataclass(frozen=True)
+class LoadTerms:
+    """What the NLP needs of the load (eq. 4.3), precomputed once.
+
+    Attributes
+    ----------
+    cycle_time_s : float
+        t_c. [s]
+    omega_l_max : float
+        max |omega_l|. [rad/s]
+    phi : ndarray
+        Sample basis (omega_dot, omega, A d, A (1 - d)), shape (4, K) after merging
+        identical samples. [rad/s^2], [rad/s], [N m], [N m]. M_k is linear in c, so
+        its extremes are at vertices of the convex hull of the points phi_k (``_hull_vertices``).
+    omega : ndarray
+        omega_l of the merged samples, shape (K,). [rad/s]
+    weight : ndarray
+        Fraction of the cycle each merged sample stands for, shape (K,), sums to 1.
+    gram : ndarray
+        mean(phi phi^T), shape (4, 4) (eq. 5.6).
+    power : ndarray
+        mean(phi omega), shape (4,) (eq. 4.16 with the gearbox).
+    abs_omega_mean, omega2_mean : float
+        mean |omega_l| [rad/s] and mean omega_l^2 [rad^2/s^2] (eq. 4.20).
+    merged_index : ndarray
+        For every original sample, its index among the merged samples, shape (N,).
+    node_phi, node_weight : ndarray
+        Quadrature nodes for the per-sample current terms: the middle sample of each of S
+        consecutive groups of samples, weighted by the group's share of the cycle (a coarser
+        periodic rectangle rule), shape (4, S) and (S,). Used only for the parts of the
+        losses that have no moment form (the remainder of I^2 beyond M^2/k_t1^2, and |I|).
+    torque_scale : float
+        A representative torque, A_rms + J-free scale, for the |M| smoothing. [N m]
+    """
+
+    cycle_time_s: float
+    omega_l_max: float
+    phi: np.ndarray
+    omega: np.ndarray
+    weight: np.ndarray
+    gram: np.ndarray
+    power: np.ndarray
+    abs_omega_mean: float
+    omega2_mean: float
+    torque_scale: float
+    merged_index: np.ndarray
+    node_phi: np.ndarray
+    node_weight: np.ndarray
+    samples: int = field(default=0)
+
+
+def _hull_vertices(points: np.ndarray) -> np.ndarray:
+    """Indices of the points (rows) that can maximise a linear functional (convex hull vertices).
+
+    Degenerate sets are projected onto their affine span first (exact); Qhull failures fall
+    back to every point.
+    """
+    n = points.shape[0]
+    if n <= 2:
+        return np.arange(n)
+    centred = points - points.mean(axis=0)
+    scale = np.max(np.abs(centred), axis=0)
+    scale[scale == 0.0] = 1.0
+    centred = centred / scale
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    rank = int(np.sum(s > 1e-10 * max(s[0], 1e-300)))
+    if rank == 0:
+        return np.array([0])
+    proj = centred @ vt[:rank].T
+    if rank == 1:
+        return np.unique([int(np.argmin(proj[:, 0])), int(np.argmax(proj[:, 0]))])
+    try:
+        return np.sort(ConvexHull(proj).vertices)
+    except QhullError:  # pragma: no cover - numerically degenerate beyond the SVD test
+        return np.arange(n)
+
+
+def load_terms(load: GearboxLoad, ideal_gearbox: bool = False, nodes: int = ENERGY_NODES) -> LoadTerms:
+    """Precompute the load terms of the NLP (sample basis, moments, hull samples).
+
+    Parameters
+    ----------
+    load : GearboxLoad
+        Gearbox-output load.
+    ideal_gearbox : bool
+        With eta = 1 the flow switch does not matter; the basis is the same either way.
+    nodes : int
+        Number S of quadrature nodes for the current terms (all samples when N <= S).
+
+    Returns
+    -------
+    LoadTerms
+    """
+    d = load.direct_flow.astype(float)  # eq. 4.2, a constant of the load
+    A = np.asarray(load.A, dtype=float)
+    w = np.asarray(load.omega_l, dtype=float)
+    wd = np.asarray(load.omega_dot_l, dtype=float)
+    phi_full = np.vstack([wd, w, A * d, A * (1.0 - d)])
+    rows = np.vstack([phi_full, w]).T
+    uniq, inverse, counts = np.unique(rows, axis=0, return_inverse=True, return_counts=True)
+    phi = uniq[:, :4].T.copy()
+    omega = uniq[:, 4].copy()
+    weight = counts / float(rows.shape[0])
+    gram = (phi * weight) @ phi.T
+    power = (phi * weight) @ omega
+    a_rms = float(np.sqrt(np.mean(A * A)))
+    N = rows.shape[0]
+    S = max(1, min(int(nodes), N))
+    edges = np.round(np.linspace(0, N, S + 1)).astype(int)
+    mids = (edges[:-1] + edges[1:]) // 2
+    sizes = np.diff(edges).astype(float)
+    return LoadTerms(
+        cycle_time_s=float(load.cycle_time_s),
+        omega_l_max=float(np.max(np.abs(w))),
+        phi=phi,
+        omega=omega,
+        weight=weight,
+        gram=gram,
+        power=power,
+        abs_omega_mean=float(np.mean(np.abs(w))),
+        omega2_mean=float(np.mean(w * w)),
+        torque_scale=max(a_rms, float(np.max(np.abs(A))), 1e-12),
+        merged_index=np.asarray(inverse).ravel(),
+        node_phi=phi_full[:, mids],
+        node_weight=sizes / float(rows.shape[0]),
+        samples=int(rows.shape[0]),
+    )
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Which constraints of eq. 5.16 are active and their margins.
+
+    ``rms``: M_rms <= M_n / (1 + margin) (u_5); ``peak``: max|M| <= M_max / (1 + margin)
+    (u_6); ``speed``: beta max(omega_l) <= omega_max (u_7); ``saturation``: |M| below the
+    vertex torque of the quadratic torque-current model (only when k_t2 < 0 somewhere).
+    """
+
+    rms: bool = True
+    peak: bool = False
+    speed: bool = False
+    saturation: bool = False
+    torque_margin: float = 0.0
+
+
+def _aux_bounds(dense: np.ndarray) -> tuple[float, float]:
+    """Bounds for a scaled auxiliary variable from its values over the domain (generous)."""
+    lo, hi = float(np.min(dense)), float(np.max(dense))
+    if lo > 0.0:
+        return lo / 4.0, hi * 4.0
+    span = max(hi - lo, abs(hi), abs(lo), 1e-12)
+    return lo - span, hi + span
+
+
+def _fit(catalog: ContinuousCatalog, name: str) -> ParameterFit | None:
+    if name in ("J_r_kg_m2", "eta"):
+        return None if catalog.ideal_gearbox else catalog.gearbox_fits.get(name)
+    return catalog.motor_fits.get(name)
+
+
+def build_model(
+    catalog: ContinuousCatalog,
+    terms: LoadTerms,
+    objective: Objective,
+    limits: Limits,
+    *,
+    alpha0: float,
+    beta0: float,
+    refs: dict[str, float] | None = None,
+    peak_samples: Sequence[int] | None = None,
+    inline: bool = True,
+    least_violation: bool = False,
+    node_aux: bool = False,
+) -> pyo.ConcreteModel:
+    """The NLP of sec. 5.3 for one objective, initialised at (alpha0, beta0).
+
+    Parameters
+    ----------
+    catalog : ContinuousCatalog
+        Fits (the objective's required parameters must be present).
+    terms : LoadTerms
+        Load terms from ``load_terms``.
+    objective : Objective
+        ``rms_torque`` (eq. 5.6, minimised as M_rms^2), ``peak_torque`` (epigraph),
+        ``motor_energy`` (eqs. 5.7-5.8) or ``total_energy`` (eqs. 5.9-5.10).
+    limits : Limits
+        Active constraints (eq. 5.16).
+    alpha0, beta0 : float
+        Starting point.
+    refs : dict, optional
+        Scale of the objective (``"objective"``); defaults to the value at the start.
+    peak_samples : sequence of int, optional
+        Merged-sample indices at which the per-sample constraints (peak torque, saturation)
+        and the peak epigraph are imposed; default the convex-hull samples (exact, but
+        possibly many). ``continuous_selection`` passes a small working set and adds the
+        samples that the exact check finds violated (an exact active-set loop).
+    inline : bool
+        Write the fits inline in (alpha, y) (default); False makes every fitted parameter
+        an auxiliary variable (kept for experiments: Ipopt converges worse).
+    least_violation : bool
+        Build the phase-1 problem instead: minimise t with every normalised constraint
+        g / limit - 1 <= t (used when no grid point is feasible).
+    node_aux : bool
+        Energy objectives: make c and (k_t1, k_t2) auxiliary variables so the node
+        expressions are shorter (about 2x faster to build and solve) at the price of
+        robustness: Ipopt then leaves the definition manifold and lands in other basins more
+        often (measured in bench/bench_continuous.py), so the default writes them inline.
+
+    Returns
+    -------
+    pyomo.environ.ConcreteModel
+        ``m.alpha``, ``m.y`` (= ln beta) and the objective ``m.obj`` (scaled by
+        ``m.obj_scale``: value = obj * obj_scale).
+    """
+    lb, ub = np.log(catalog.beta_bounds[0]), np.log(catalog.beta_bounds[1])
+    m = pyo.ConcreteModel(name=f"continuous_{objective}")
+    m.alpha = pyo.Var(bounds=(0.0, 1.0), initialize=float(np.clip(alpha0, 0.0, 1.0)))
+    m.y = pyo.Var(bounds=(float(lb), float(ub)), initialize=float(np.clip(np.log(beta0), lb, ub)))
+    a0, y0 = float(m.alpha.value), float(m.y.value)
+
+    needed = set(REQUIRED[objective]) | set(OPTIONAL_ZERO[objective]) | {"J_r_kg_m2", "eta"}
+    if limits.peak:
+        needed.add("M_max_nm")
+    if limits.speed:
+        needed.add("omega_max_rad_s")
+    if limits.saturation:
+        needed |= {"k_t1", "k_t2"}
+    m.aux_names = []
+    aux: dict[str, Any] = {}
+
+    # With node_aux, quantities that enter every quadrature node (energy objectives) are auxiliary
+    # variables bounded to their range over the domain; otherwise everything is written inline in
+    # (alpha, y), which Ipopt handles best (no extra equality constraints).
+    energy = objective in ("motor_energy", "total_energy") and node_aux
+    per_node = {"k_t1", "k_t2"} if energy else set()
+    t_alpha = np.linspace(0.0, 1.0, 201)
+    t_logb = np.linspace(lb, ub, 201)
+
+    def add_aux(name: str, fit: ParameterFit, t_var: Any, t0: float) -> Any:
+        if inline and name not in per_node:
+            return fit.evaluate_t(t_var, pyo.exp)
+        v0 = float(fit.evaluate_t(t0))
+        ref = max(abs(v0), float(np.max(np.abs(fit.y))) if fit.y.size else 0.0, 1e-300)
+        dense = np.asarray(fit.evaluate_t(t_logb if fit.variable == "log_beta" else t_alpha), dtype=float) / ref
+        hat = pyo.Var(initialize=v0 / ref, bounds=_aux_bounds(dense))
+        m.add_component(f"p_{name}", hat)
+        m.add_component(f"def_{name}", pyo.Constraint(expr=hat - fit.evaluate_t(t_var, pyo.exp) / ref == 0))
+        m.aux_names.append(name)
+        return ref * hat
+
+    for name in sorted(needed):
+        fit = _fit(catalog, name)
+        if fit is None:
+            continue
+        if fit.is_constant:
+            aux[name] = float(fit.coefficients[0])
+        else:
+            t_var, t0 = (m.y, y0) if fit.variable == "log_beta" else (m.alpha, a0)
+            aux[name] = add_aux(name, fit, t_var, t0)
+    for name in ("J_r_kg_m2", "b_m", "k_t2", "k_f2"):
+        aux.setdefault(name, 0.0)
+    aux.setdefault("eta", 1.0)
+
+    def val0(name: str) -> float:
+        fit = _fit(catalog, name)
+        if fit is None:
+            return 1.0 if name == "eta" else 0.0
+        return float(fit.evaluate_t(y0 if fit.variable == "log_beta" else a0))
+
+    beta_expr = pyo.exp(m.y)
+    # torque coefficients c (eq. 5.4), scaled auxiliary variables
+    J0 = val0("J_m_kg_m2") + val0("J_r_kg_m2")
+    b0, eta0, beta_0 = val0("b_m"), val0("eta"), float(np.exp(y0))
+    c0 = [beta_0 * J0, beta_0 * b0, 1.0 / (beta_0 * eta0), eta0 / beta_0]
+    c_expr = [
+        beta_expr * (aux["J_m_kg_m2"] + aux["J_r_kg_m2"]),
+        beta_expr * aux["b_m"],
+        pyo.exp(-m.y) / aux["eta"],
+        aux["eta"] * pyo.exp(-m.y),
+    ]
+    has_b = not (isinstance(aux["b_m"], float) and aux["b_m"] == 0.0)
+    used = [0, 1, 2, 3] if has_b else [0, 2, 3]
+    c: list[Any] = [0.0, 0.0, 0.0, 0.0]
+    # ranges of c over the domain, for bounds that keep Ipopt's iterates physical
+    ga, gy = np.meshgrid(t_alpha[::10], t_logb[::10])
+
+    def dense_of(name: str) -> np.ndarray:
+        fit = _fit(catalog, name)
+        if fit is None:
+            return np.full(ga.shape, 1.0 if name == "eta" else 0.0)
+        return np.asarray(fit.evaluate_t(gy if fit.variable == "log_beta" else ga), dtype=float) + 0.0 * ga
+
+    gb = np.exp(gy)
+    c_dense = [gb * (dense_of("J_m_kg_m2") + dense_of("J_r_kg_m2")), gb * dense_of("b_m"),
+               1.0 / (gb * dense_of("eta")), dense_of("eta") / gb]
+    for i in used:
+        if inline and not energy:
+            c[i] = c_expr[i]
+            continue
+        ref = max(abs(c0[i]), 1e-300)
+        hat = pyo.Var(initialize=c0[i] / ref, bounds=_aux_bounds(c_dense[i] / ref))
+        m.add_component(f"c{i + 1}", hat)
+        m.add_component(f"def_c{i + 1}", pyo.Constraint(expr=hat - c_expr[i] / ref == 0))
+        c[i] = ref * hat
+    G = terms.gram
+
+    def torque(k: int) -> Any:
+        return sum(c[i] * float(terms.phi[i, k]) for i in used if terms.phi[i, k] != 0.0)
+
+    msq = sum(float(G[i, j]) * c[i] * c[j] for i in used for j in used if G[i, j] != 0.0)  # eq. 5.6
+    Mref = float(np.sqrt(max(sum(G[i, j] * c0[i] * c0[j] for i in used for j in used), 1e-300)))
+    margin = 1.0 + float(limits.torque_margin)
+    per_sample = limits.peak or limits.saturation or objective == "peak_torque"
+    if not per_sample:
+        peak_samples = []
+    elif peak_samples is None:
+        peak_samples = _hull_vertices(terms.phi.T)
+    hull = sorted({int(k) for k in peak_samples})
+    m.H = pyo.Set(initialize=hull, ordered=True)
+
+    kt1 = aux.get("k_t1", 1.0)
+    kt2 = aux["k_t2"]
+    kt1_ref = max(float(np.max(np.abs(catalog.motor_fits["k_t1"].y))), 1e-300) if "k_t1" in catalog.motor_fits else 1.0
+    k2_ref = float(np.max(np.abs(catalog.motor_fits["k_t2"].y))) if "k_t2" in catalog.motor_fits else 1.0
+    neg_kt2 = 0.5 * (pyo.sqrt(kt2**2 + (1e-6 * (k2_ref or 1.0)) ** 2) - kt2)  # smooth max(-k_t2, 0)
+    if least_violation:
+        # phase 1: minimise t subject to g_i / limit_i - 1 <= t (the normalised constraints of
+        # continuous.evaluate); t* <= 0 means a feasible point exists
+        m.t = pyo.Var(initialize=1.0)
+        t = m.t
+        if limits.rms:
+            m.rms = pyo.Constraint(expr=pyo.sqrt(msq + 1e-30) * margin / aux["M_n_nm"] - 1.0 <= t)  # u_5
+        if limits.peak:
+            m.peak_hi = pyo.Constraint(m.H, rule=lambda m, k: torque(k) * margin / aux["M_max_nm"] - 1.0 <= t)
+            m.peak_lo = pyo.Constraint(m.H, rule=lambda m, k: -torque(k) * margin / aux["M_max_nm"] - 1.0 <= t)
+        if limits.speed:
+            m.speed = pyo.Constraint(expr=beta_expr * terms.omega_l_max / aux["omega_max_rad_s"] - 1.0 <= t)
+        if limits.saturation:
+            m.sat_hi = pyo.Constraint(m.H, rule=lambda m, k: 4 * neg_kt2 * torque(k) / kt1**2 - 1.0 <= t)
+            m.sat_lo = pyo.Constraint(m.H, rule=lambda m, k: -4 * neg_kt2 * torque(k) / kt1**2 - 1.0 <= t)
+        m.obj = pyo.Objective(expr=t, sense=pyo.minimize)
+        m.obj_scale = 1.0
+        m.value_of = _Value(t, False)
+        return m
+    # constraints of eq. 5.16 (domain bounds are the variable bounds)
+    if limits.rms:
+        m.rms = pyo.Constraint(expr=msq / aux["M_n_nm"] ** 2 <= 1.0 / margin**2)  # u_5
+    if limits.peak:
+        pref = max(val0("M_max_nm"), 1e-300)
+        m.peak_hi = pyo.Constraint(m.H, rule=lambda m, k: (torque(k) - aux["M_max_nm"] / margin) / pref <= 0)  # u_6
+        m.peak_lo = pyo.Constraint(m.H, rule=lambda m, k: (-torque(k) - aux["M_max_nm"] / margin) / pref <= 0)
+    if limits.speed:
+        wref = max(val0("omega_max_rad_s"), 1e-300)
+        m.speed = pyo.Constraint(expr=(beta_expr * terms.omega_l_max - aux["omega_max_rad_s"]) / wref <= 0)  # u_7
+    if limits.saturation:
+        m.sat_hi = pyo.Constraint(m.H, rule=lambda m, k: (kt1**2 - 4 * neg_kt2 * torque(k)) / kt1_ref**2 >= 0)
+        m.sat_lo = pyo.Constraint(m.H, rule=lambda m, k: (kt1**2 + 4 * neg_kt2 * torque(k)) / kt1_ref**2 >= 0)
+
+    # objective
+    if objective == "rms_torque":
+        value = msq
+        f0 = Mref**2
+        square = True
+    elif objective == "peak_torque":
+        peak0 = max(abs(sum(c0[i] * terms.phi[i, k] for i in used)) for k in hull)
+        m.z = pyo.Var(initialize=1.0)
+        zref = max(peak0, 1e-300)
+        m.epi_hi = pyo.Constraint(m.H, rule=lambda m, k: torque(k) / zref - m.z <= 0)
+        m.epi_lo = pyo.Constraint(m.H, rule=lambda m, k: -torque(k) / zref - m.z <= 0)
+        value = zref * m.z
+        f0 = zref
+        square = False
+    else:
+        tc = terms.cycle_time_s
+        eps = ABS_EPS_REL * terms.torque_scale
+        sq_eps = SQRT_EPS_REL * kt1_ref**2
+        S = terms.node_phi.shape[1]
+        m.S = pyo.Set(initialize=range(S), ordered=True)
+        m.wgt = pyo.Param(m.S, initialize={k: float(terms.node_weight[k]) for k in range(S)})
+
+        def node_torque(k: int) -> Any:
+            return sum(c[i] * float(terms.node_phi[i, k]) for i in used if terms.node_phi[i, k] != 0.0)
+
+        def current_sq_and_abs(k: int) -> tuple[Any, Any]:
+            Mk = node_torque(k)
+            absM = pyo.sqrt(Mk**2 + eps**2)
+            arg = kt1**2 + 4 * kt2 * absM
+            den = kt1 + pyo.sqrt(0.5 * (arg + pyo.sqrt(arg**2 + sq_eps**2)))  # eq. 3.20, smooth
+            return 4 * Mk**2 / den**2, 2 * absM / den
+
+        mech = beta_expr * sum(c[i] * float(terms.power[i]) for i in used)  # eq. 4.16 / 5.7
+        iron = aux["k_f1"] * beta_expr * terms.abs_omega_mean + aux["k_f2"] * beta_expr**2 * terms.omega2_mean
+        linear_model = isinstance(kt2, float) and kt2 == 0.0
+        isq = msq / kt1**2  # leading term of I^2 = M^2/k_t1^2 (1 - 2x + ...), exact by moments
+        if not linear_model or objective == "total_energy":
+            parts = [current_sq_and_abs(k) for k in range(S)]
+        if not linear_model:
+            # remainder I^2 - M^2/k_t1^2 (small where |k_t2 M| << k_t1^2) by the node rule
+            isq = isq + sum(m.wgt[k] * (parts[k][0] - node_torque(k) ** 2 / kt1**2) for k in range(S))
+        value = tc * (mech + iron + 1.5 * aux["R_pp_ohm"] * isq)  # eq. 5.8
+        if objective == "total_energy":
+            iabs = sum(m.wgt[k] * parts[k][1] for k in range(S))
+            value = value + tc * (aux["k_i0_w"] + aux["k_i1_w_a"] * iabs + aux["k_i2_w_a2"] * isq)  # eq. 5.10
+        f0 = None
+        square = False
+    scale = float((refs or {}).get("objective") or 0.0)
+    if not scale > 0.0:
+        scale = abs(f0) if f0 else 1.0
+    m.obj_scale = scale
+    m.value_of = _Value(value, square)
+    m.obj = pyo.Objective(expr=value / scale, sense=pyo.minimize)
+    return m
+
+
+@dataclass(frozen=True)
+class _Value:
+    """The unscaled objective expression of a model (a plain holder, not a Pyomo component)."""
+
+    expr: Any
+    square: bool
+
+
+def model_value(m: pyo.ConcreteModel) -> float:
+    """The objective value at the model's current point (M_rms, not its square). [N m] or [J]
+
+    For a least-violation model, the normalised violation t.
+    """
+    v = float(pyo.value(m.value_of.expr))
+    return float(np.sqrt(max(v, 0.0))) if m.value_of.square else v
