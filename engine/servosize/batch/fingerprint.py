@@ -1,0 +1,154 @@
+"""What a sizing result depends on: input bytes, engine version, catalog files.
+
+The ledger key of a workbook is ``(input_sha256, engine_version, engine_sha256,
+catalogs_sha256)`` plus the hashes of the external catalog files its ``Project`` sheet names
+(``motor_catalog`` / ``gearbox_catalog`` / ``inverter_catalog`` given as a file path).
+The external references are a function of the workbook's bytes, so they are read once,
+when the workbook is sized, and stored; an unchanged workbook only re-hashes those files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+_CHUNK = 1 << 20
+CATALOG_KEYS = ("motor_catalog", "gearbox_catalog", "inverter_catalog")
+_CATALOG_FILE_SUFFIXES = (".csv", ".xlsx", ".xlsm")
+_SKIPPED_PARTS = ("__pycache__",)
+
+
+def sha256_file(path: Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while chunk := fh.read(_CHUNK):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def bundled_catalog_dirs() -> list[Path]:
+    """Directories that hold the bundled catalogs, as far as they exist.
+
+    ``servosize.catalogs.loader.bundled_dir()`` (``$SERVOSIZE_CATALOGS`` or the source
+    tree's ``catalogs/``) and any data files inside the ``servosize.catalogs`` package.
+    """
+    import servosize
+
+    pkg = Path(servosize.__file__).resolve().parent
+    candidates: list[Path] = []
+    try:
+        from servosize.catalogs.loader import bundled_dir
+
+        candidates.append(Path(bundled_dir()))
+    except Exception:  # no loader yet or a broken one: fall back to the source layout
+        candidates.append(pkg.parent.parent / "catalogs")
+    candidates.append(pkg / "catalogs")
+    seen: list[Path] = []
+    for c in candidates:
+        c = c.resolve()
+        if c.is_dir() and c not in seen:
+            seen.append(c)
+    return seen
+
+
+def bundled_catalogs_sha256() -> str:
+    """One sha256 over the names and bytes of every bundled catalog data file.
+
+    Python sources and caches are left out (the engine version covers code); any other
+    file counts. Computed once per batch (a few catalog files: milliseconds).
+    """
+    h = hashlib.sha256()
+    for root in bundled_catalog_dirs():
+        files = sorted(
+            p for p in root.rglob("*")
+            if p.is_file() and p.suffix not in (".py", ".pyc") and not any(s in p.parts for s in _SKIPPED_PARTS)
+        )
+        for p in files:
+            h.update(str(p.relative_to(root)).encode() + b"\0")
+            h.update(sha256_file(p).encode() + b"\0")
+    return h.hexdigest()
+
+
+def _looks_like_file(value: str) -> bool:
+    # the loader's rule (catalogs.loader._resolve): a table suffix or a path separator
+    return Path(value).suffix.lower() in _CATALOG_FILE_SUFFIXES or "/" in value or "\\" in value
+
+
+def external_catalog_paths(workbook: Path) -> list[Path]:
+    """Catalog files a workbook's ``Project`` sheet refers to (relative to the workbook).
+
+    ``FILE#SHEET`` counts as FILE; the provenance file beside it (``FILE.toml``) counts
+    too when it exists. ``sheet`` and bundled catalog names (no suffix, no separator)
+    are not files. Reading is best-effort: an unreadable workbook has none (it will be
+    ``invalid`` anyway, and its own bytes are in the key).
+    """
+    try:
+        import openpyxl
+
+        wb = openpyxl.load_workbook(workbook, read_only=True, data_only=True)
+    except Exception:  # broken workbook: the sizing reports it
+        return []
+    try:
+        sheet = next((wb[n] for n in wb.sheetnames if n.strip().lower() == "project"), None)
+        if sheet is None:
+            return []
+        found: list[Path] = []
+        for row in sheet.iter_rows(min_row=1, max_col=2, values_only=True):
+            if len(row) < 2 or not isinstance(row[0], str) or not isinstance(row[1], str):
+                continue
+            if row[0].strip().lower() not in CATALOG_KEYS:
+                continue
+            value = row[1].strip().partition("#")[0]
+            if not value or not _looks_like_file(value):
+                continue
+            candidate = Path(value) if Path(value).is_absolute() else Path(workbook).parent / value
+            found.append(candidate.resolve())
+            side = candidate.with_suffix(".toml")
+            if side.is_file():
+                found.append(side.resolve())
+        return found
+    finally:
+        wb.close()
+
+
+def hash_external(paths: list[str] | list[Path], cache: dict[str, str | None] | None = None) -> dict[str, str | None]:
+    """sha256 per external catalog path (None for a missing file), with an optional per-batch cache."""
+    out: dict[str, str | None] = {}
+    for p in paths:
+        key = str(p)
+        if cache is not None and key in cache:
+            out[key] = cache[key]
+            continue
+        try:
+            value: str | None = sha256_file(Path(key))
+        except OSError:
+            value = None
+        out[key] = value
+        if cache is not None:
+            cache[key] = value
+    return out
+
+
+def engine_version() -> str:
+    """``servosize.__version__``."""
+    from servosize import __version__
+
+    return __version__
+
+
+def engine_code_sha256() -> str:
+    """One sha256 over the engine's Python sources (``servosize/**/*.py``, names and bytes).
+
+    Stricter than the version alone: a source tree or a patched install with an unchanged
+    ``__version__`` still re-sizes after a code change. About a hundred small files:
+    milliseconds, once per batch.
+    """
+    import servosize
+
+    root = Path(servosize.__file__).resolve().parent
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        h.update(str(p.relative_to(root)).encode() + b"\0")
+        h.update(sha256_file(p).encode() + b"\0")
+    return h.hexdigest()

@@ -1,0 +1,328 @@
+"""Running one workbook in its own process, with a memory limit and a kill on timeout.
+
+The child (``child_main``) sets ``RLIMIT_AS``, asks the kernel to kill it when its parent
+dies (``PR_SET_PDEATHSIG``, Linux), sends its stdout/stderr to ``child.log`` in its
+staging directory, reads the external catalog references, calls the sizer with the
+staging directory as ``out_dir`` and writes its ``Outcome`` to ``outcome.pickle`` there
+(atomically). An exception in the sizer is a normal, deterministic outcome (status
+``error``); a child that ends without ``outcome.pickle`` died (signal, abort, OOM kill).
+
+Children are started either from a multiprocessing context (``forkserver`` on Linux:
+the sizer's modules are imported once, each fork is cheap; ``spawn`` elsewhere) or, where
+multiprocessing may not have children (daemonic Dask workers), as
+``python -m servosize.batch.child REQUEST``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import faulthandler
+import os
+import pickle
+import re
+import resource
+import signal
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from servosize.pipeline import RunReport
+
+Sizer = Callable[[Path, Path], RunReport]
+OutcomeKind = Literal["done", "died", "timeout"]
+
+OUTCOME_FILE = "outcome.pickle"
+LOG_FILE = "child.log"
+DEFAULT_MEMORY_LIMIT = 4 * 1024**3
+DEFAULT_TIMEOUT_S = 600.0
+_LOG_TAIL = 600
+SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+"""Worker environment unless the user set these: one process per core, no BLAS oversubscription."""
+
+
+def worker_env() -> dict[str, str]:
+    """The environment of a worker process: this one, ``sys.path`` as ``PYTHONPATH``, single-threaded BLAS."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p and os.path.isdir(p))
+    for k, v in SINGLE_THREADED.items():
+        env.setdefault(k, v)
+    return env
+
+
+@dataclass(frozen=True)
+class Request:
+    """One attempt at one workbook.
+
+    Attributes
+    ----------
+    workbook : str
+        Path of the intake workbook as the child sees it.
+    staging : str
+        Empty directory the sizer writes into (``out_dir`` of the sizer).
+    sizer : Sizer
+        Importable, picklable function ``(path, out_dir) -> RunReport``.
+    memory_limit : int or None
+        ``RLIMIT_AS`` of the child [B]; None for no limit.
+    """
+
+    workbook: str
+    staging: str
+    sizer: Sizer
+    memory_limit: int | None = DEFAULT_MEMORY_LIMIT
+
+
+@dataclass
+class Outcome:
+    """What became of one attempt.
+
+    Attributes
+    ----------
+    kind : OutcomeKind
+        ``done`` (the child returned a report), ``died`` (no report: killed, crashed),
+        ``timeout`` (killed by the parent after the timeout).
+    report : RunReport or None
+        The sizer's report when ``done``.
+    external : dict
+        External catalog file -> sha256 (None: missing), read by the child before sizing.
+    detail : str
+        For ``died``: exit code or signal and the tail of the child's log.
+    seconds : float
+        Wall time of the attempt. [s]
+    files : dict of str to bytes
+        Output files returned by value (Dask), name -> bytes; empty for local runs.
+    staging : str
+        The staging directory of the attempt (local runs).
+    """
+
+    kind: OutcomeKind
+    report: RunReport | None = None
+    external: dict[str, str | None] = field(default_factory=dict)
+    detail: str = ""
+    seconds: float = 0.0
+    files: dict[str, bytes] = field(default_factory=dict)
+    staging: str = ""
+
+
+_SIZE = re.compile(r"^\s*(?P<n>\d+(?:\.\d+)?)\s*(?P<u>[kmgt]?i?b?)?\s*$", re.IGNORECASE)
+_FACTORS = {"": 1, "b": 1, "k": 1000, "m": 1000**2, "g": 1000**3, "t": 1000**4,
+            "ki": 1024, "mi": 1024**2, "gi": 1024**3, "ti": 1024**4}
+
+
+def parse_memory_limit(text: str) -> int | None:
+    """``"4GiB"``, ``"512 MiB"``, ``"2G"``, ``"1000000"`` [B]; ``"0"`` or ``"none"`` for no limit.
+
+    Raises
+    ------
+    ValueError
+        For anything else, or a limit below 64 MiB (Python alone needs more).
+    """
+    if text.strip().lower() in ("0", "none", "unlimited"):
+        return None
+    m = _SIZE.match(text)
+    if not m:
+        raise ValueError(f"memory limit {text!r} is not a size such as 4GiB or 512MiB")
+    unit = (m.group("u") or "").lower().removesuffix("b")
+    value = int(float(m.group("n")) * _FACTORS[unit])
+    if value < 64 * 1024**2:
+        raise ValueError(f"memory limit {text!r} is below 64 MiB")
+    return value
+
+
+def format_bytes(n: int | None) -> str:
+    """``4 GiB`` style, for messages."""
+    if n is None:
+        return "no limit"
+    for unit, f in (("GiB", 1024**3), ("MiB", 1024**2), ("KiB", 1024)):
+        if n >= f:
+            return f"{n / f:g} {unit}"
+    return f"{n} B"
+
+
+def _die_with_parent() -> None:
+    with contextlib.suppress(Exception):
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+
+
+def _redirect_output(log_path: Path) -> None:
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+        sys.stderr.flush()
+    fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
+    os.close(fd)
+
+
+def _internal_error(workbook: Path, message: str, t0: float) -> RunReport:
+    return RunReport(workbook=workbook.name, status="error", exit_code=1, messages=[message],
+                     seconds=time.perf_counter() - t0)
+
+
+def child_main(request: Request) -> None:
+    """Entry point of a worker process: size one workbook, leave ``outcome.pickle``."""
+    t0 = time.perf_counter()
+    staging = Path(request.staging)
+    workbook = Path(request.workbook)
+    _die_with_parent()
+    _redirect_output(staging / LOG_FILE)
+    faulthandler.enable(file=sys.stderr, all_threads=True)
+    if request.memory_limit is not None:
+        resource.setrlimit(resource.RLIMIT_AS, (request.memory_limit, request.memory_limit))
+    from servosize.batch.fingerprint import external_catalog_paths, hash_external
+
+    try:
+        external = hash_external(external_catalog_paths(workbook))
+    except MemoryError:
+        external = {}
+    try:
+        report = request.sizer(workbook, staging)
+        if not isinstance(report, RunReport):
+            report = _internal_error(workbook, f"internal error: the sizer returned {type(report).__name__}", t0)
+    except MemoryError:
+        report = _internal_error(
+            workbook, f"memory limit of {format_bytes(request.memory_limit)} exceeded (MemoryError)", t0
+        )
+    except Exception as exc:  # a deterministic failure of the sizing is a result, not a crash
+        report = _internal_error(workbook, f"internal error: {type(exc).__name__}: {exc}", t0)
+    outcome = Outcome(kind="done", report=report, external=external, seconds=time.perf_counter() - t0)
+    try:
+        data = pickle.dumps(outcome)
+    except Exception as exc:
+        data = pickle.dumps(Outcome(kind="done", external=external, seconds=outcome.seconds, report=_internal_error(
+            workbook, f"internal error: the report cannot be pickled: {exc}", t0)))
+    tmp = staging / (OUTCOME_FILE + ".tmp")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, staging / OUTCOME_FILE)
+
+
+def describe_exit(exitcode: int | None) -> str:
+    """``"killed by signal 9 (SIGKILL)"`` or ``"exit code 3"``."""
+    if exitcode is None:
+        return "still running"
+    if exitcode < 0:
+        try:
+            name = signal.Signals(-exitcode).name
+        except ValueError:
+            name = "?"
+        return f"killed by signal {-exitcode} ({name})"
+    return f"exit code {exitcode}"
+
+
+def log_tail(staging: Path) -> str:
+    """The gist of a dead child's log, on one line: the fatal error and the innermost frame
+    (faulthandler output), else the last line."""
+    try:
+        text = (staging / LOG_FILE).read_text(errors="replace")
+    except OSError:
+        return ""
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    fatal = next((i for i, ln in enumerate(lines) if ln.startswith("Fatal Python error")), None)
+    if fatal is not None:
+        frame = next((ln for ln in lines[fatal + 1:] if ln.startswith("File ")), "")
+        gist = f"{lines[fatal]} ({frame})" if frame else lines[fatal]
+    else:
+        gist = lines[-1] if lines else ""
+    return gist[:_LOG_TAIL]
+
+
+def collect(staging: Path, exitcode: int | None, seconds: float) -> Outcome:
+    """The outcome a finished child left in ``staging`` (``died`` when it left none)."""
+    try:
+        with open(staging / OUTCOME_FILE, "rb") as fh:
+            outcome: Outcome = pickle.load(fh)
+    except (OSError, EOFError, pickle.UnpicklingError):
+        tail = log_tail(staging)
+        detail = f"worker process {describe_exit(exitcode)}" + (f"; log: {tail}" if tail else "")
+        return Outcome(kind="died", detail=detail, seconds=seconds, staging=str(staging))
+    outcome.staging = str(staging)
+    return outcome
+
+
+def staged_outputs(outcome: Outcome) -> list[Path]:
+    """The output files of a ``done`` outcome that lie in its staging directory, in report order."""
+    staging = Path(outcome.staging)
+    names: list[str] = []
+    for o in outcome.report.outputs if outcome.report else []:
+        name = Path(o).name
+        if name not in names and (staging / name).is_file():
+            names.append(name)
+    return [staging / n for n in names]
+
+
+def mp_context():
+    """``forkserver`` where available (Linux, macOS), else ``spawn``."""
+    import multiprocessing
+
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+def preload(ctx, sizer: Sizer) -> None:
+    """Start the fork server with the engine's and the sizer's modules imported (``servosize.batch.warm``),
+    so that each worker forks ready to size.
+
+    A no-op for ``spawn`` and when the fork server already runs. Python 3.11's fork server
+    ignores the parent's ``sys.path`` while preloading, so it is passed as ``PYTHONPATH``
+    while the server starts (for sizers defined outside installed packages), with
+    ``worker_env``'s single-threaded BLAS settings.
+    """
+    if ctx.get_start_method() != "forkserver":
+        return
+    from multiprocessing import forkserver
+
+    ctx.set_forkserver_preload(["__main__", "servosize.batch.isolation", "servosize.batch.warm", sizer.__module__])
+    saved = dict(os.environ)
+    os.environ.update(worker_env())  # the fork server is exec'd with this environment
+    try:
+        forkserver.ensure_running()
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
+
+
+def run_in_subprocess(request: Request, timeout_s: float) -> Outcome:
+    """Run one attempt as ``python -m servosize.batch.child`` and wait for it (used on Dask workers).
+
+    The child runs in its own session; on timeout the whole session is killed.
+    """
+    import subprocess
+
+    staging = Path(request.staging)
+    req_path = staging / "request.pickle"
+    req_path.write_bytes(pickle.dumps(request))
+    t0 = time.perf_counter()
+    env = worker_env()  # the child imports what this process can (the sizer's module)
+    with open(os.devnull, "rb") as devnull:
+        proc = subprocess.Popen([sys.executable, "-m", "servosize.batch.child", str(req_path)],
+                                stdin=devnull, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                start_new_session=True, env=env)
+    try:
+        proc.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        return Outcome(kind="timeout", seconds=time.perf_counter() - t0, staging=str(staging))
+    return collect(staging, proc.returncode, time.perf_counter() - t0)
+
+
+def run_in_mp_child(ctx, request: Request, timeout_s: float) -> Outcome:
+    """Run one attempt in a multiprocessing child and wait for it (non-daemonic Dask workers)."""
+    t0 = time.perf_counter()
+    proc = ctx.Process(target=child_main, args=(request,), name=f"servosize:{Path(request.workbook).name}")
+    proc.start()
+    proc.join(timeout_s)
+    if proc.is_alive():
+        proc.kill()
+        proc.join()
+        return Outcome(kind="timeout", seconds=time.perf_counter() - t0, staging=request.staging)
+    return collect(Path(request.staging), proc.exitcode, time.perf_counter() - t0)

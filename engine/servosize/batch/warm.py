@@ -1,0 +1,41 @@
+"""Imported once by the fork server: the engine's modules, so each forked worker starts ready.
+
+The engine imports its heavy dependencies (numpy, SciPy, Pyomo, CasADi, openpyxl,
+matplotlib, WeasyPrint) lazily or per module; sizing one workbook in a fresh process
+spends seconds importing them. Importing every engine module here, in the fork server,
+makes that a one-off cost per batch. A module that fails to import is skipped (the
+sizing then reports the failure itself): a broken module must never take the fork server
+down with it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+SKIPPED = ("servosize.batch", "servosize.cli")
+
+
+def engine_modules() -> list[str]:
+    """Names of the engine's modules, batch machinery and CLI left out."""
+    import servosize
+
+    names = []
+    for info in pkgutil.walk_packages(servosize.__path__, prefix="servosize."):
+        if not info.name.startswith(SKIPPED) and not info.name.rsplit(".", 1)[-1].startswith("_"):
+            names.append(info.name)
+    return names
+
+
+def warm_up() -> list[str]:
+    """Import what can be imported; return the names that failed."""
+    failed = []
+    for name in engine_modules():
+        try:
+            importlib.import_module(name)
+        except Exception:  # any failure is the sizing's to report, not the fork server's
+            failed.append(name)
+    return failed
+
+
+FAILED = warm_up()
