@@ -17,7 +17,8 @@ from servosize.selection.discrete import discrete_selection, objective_curve
 from servosize.selection.torque import motor_torque
 from servosize.spec import MotorSpec, Settings
 
-THESIS = Path("/work/shared/data/thesis/elau-sh-motors.csv")
+# the bundled copy of shared/data/thesis/elau-sh-motors.csv (thesis Tables 4.2 + 5.1, copied unchanged)
+THESIS = Path(__file__).resolve().parents[1] / "catalogs" / "thesis-elau-sh.csv"
 J_L = 1.247e-3  # A_rms / omega_dot_rms of the case study, sec. 4.3.4 (beta*_M3^2 J_m3 = 9.6467^2 * 0.134e-4)
 NU = 8.2e4  # load factor of the case study, sec. 4.3.4 [W/s]
 T_C, T_RISE, N = 0.12, 0.06, 2000
