@@ -173,6 +173,7 @@ def _size_axis(spec: ProjectSpec, axis: AxisSpec, motors: list, watch: _Stopwatc
     except Exception as exc:  # an internal failure must not stop the other axes
         base["messages"].append(f"internal error in selection: {type(exc).__name__}: {exc}")
         base["traceback"] = traceback.format_exc(limit=8)
+    base["status"] = "error"
     base.setdefault("discrete", [])
     base.setdefault("sweep", [])
     base.setdefault("best", None)
@@ -200,28 +201,48 @@ def _select(spec: ProjectSpec, axis: AxisSpec, mech: Any, motors: list, base: di
     if sweep.status == "infeasible":
         base["closest"] = [c if isinstance(c, dict) else c.as_json() for c in sweep.closest]
 
+    failed: list[str] = []
+
+    def guarded(stage: str, fn, default=None):
+        """Run an optional stage; a failure is reported and makes the axis ``error``, keeping the rest."""
+        try:
+            return fn()
+        except ServosizeError as exc:
+            messages.append(f"{stage} failed: {exc}")
+        except Exception as exc:  # internal failure: reported, never silent, other stages kept
+            messages.append(f"internal error in {stage}: {type(exc).__name__}: {exc}")
+            base.setdefault("traceback", traceback.format_exc(limit=8))
+        failed.append(stage)
+        return default
+
+    base["continuous"] = None
     continuous_plot = None
     if settings.continuous:
         from servosize.selection.continuous import continuous_selection
 
-        try:
-            cont = continuous_selection(load, motors, list(spec.catalogs.gearboxes), settings, sweep=sweep)
+        cont = guarded(
+            "continuous selection",
+            lambda: continuous_selection(load, motors, list(spec.catalogs.gearboxes), settings, sweep=sweep),
+        )
+        if cont is not None:
             base["continuous"] = cont.as_json()
             continuous_plot = cont.plot
-        except ServosizeError as exc:
-            base["continuous"] = None
-            messages.append(f"continuous selection not run: {exc}")
-    else:
-        base["continuous"] = None
 
     profiles: dict[str, np.ndarray] = {}
     envelope = None
     best_index = sweep.best
     if best_index is not None:
-        profiles = sweep.profiles(best_index)
-        envelope = _envelope(sweep.motors[sweep.motor_index[best_index]], profiles)
+        profiles = guarded("profiles of the selected pair", lambda: sweep.profiles(best_index), {})
+        motor = sweep.motors[sweep.motor_index[best_index]]
+        envelope = guarded("speed-torque envelope", lambda: _envelope(motor, profiles))
 
-    curves = _objective_curves(load, motors, discrete, settings.objective, objective_curve)
+    curves = guarded(
+        "objective curves",
+        lambda: _objective_curves(load, motors, discrete, settings.objective, objective_curve),
+        [],
+    )
+    if failed:
+        base["status"] = "error"
     return AxisOutcome(
         json=base,
         profiles=profiles,
@@ -259,7 +280,11 @@ def _objective_curves(load, motors, discrete, objective, objective_curve) -> lis
     ranked.sort(key=lambda pair: pair[0])
     curves = []
     for _, j in ranked[:LEADING_CANDIDATES]:
-        lo, hi = j["beta_min"], j["beta_max"]
+        lo, hi, centre = j.get("beta_min"), j.get("beta_max"), j.get("beta_rms")
+        if lo is None or hi is None or not (0 < lo <= hi < np.inf):
+            if centre is None or not centre > 0:
+                continue  # no admissible range and no optimum to centre on (e.g. no acceleration)
+            lo, hi = centre / 3.0, centre * 3.0
         betas = np.geomspace(lo * 0.8, hi * 1.25, 80)
         values = objective_curve(load, by_name[j["motor"]], objective, betas)
         curves.append(Curve(name=j["motor"], x=betas, y=np.asarray(values), x_label="beta [-]", y_label=objective))
@@ -388,7 +413,6 @@ def run_workbook(path: str | Path, out_dir: str | Path, *, report: bool = True) 
     -------
     RunReport
     """
-    from servosize.workbook.json_writer import write_errors_json
     from servosize.workbook.reader import read_workbook
 
     t0 = time.perf_counter()
@@ -401,19 +425,14 @@ def run_workbook(path: str | Path, out_dir: str | Path, *, report: bool = True) 
         with watch.stage("read"):
             spec = read_workbook(path)
     except InputError as exc:
-        _remove([paths["xlsx"], paths["pdf"], paths["json"]])
-        write_errors_json(list(exc.problems), paths["errors"], path.name)
-        return RunReport(
-            workbook=path.name,
-            status="invalid",
-            exit_code=2,
-            outputs=[str(paths["errors"])],
-            messages=[str(p) for p in exc.problems],
-            seconds=time.perf_counter() - t0,
-            timings_s=dict(watch.seconds),
-        )
+        return _invalid(exc, path, paths, t0, watch)
 
-    outcome = size_project(spec, watch)
+    try:
+        outcome = size_project(spec, watch)
+    except InputError as exc:  # found while modelling, e.g. a switching frequency the inverter table lacks
+        return _invalid(exc, path, paths, t0, watch)
+    if not report:
+        _remove([paths["pdf"]])  # never leave a report of an earlier run beside new results
     outputs = _write_outputs(outcome, paths, watch, report)
     _remove([paths["errors"]])
     statuses = [a.json["status"] for a in outcome.axes]
@@ -437,6 +456,23 @@ def run_workbook(path: str | Path, out_dir: str | Path, *, report: bool = True) 
     )
 
 
+def _invalid(exc: InputError, path: Path, paths: dict[str, Path], t0: float, watch: _Stopwatch) -> RunReport:
+    """Write only NAME.errors.json (and remove stale results of the same NAME)."""
+    from servosize.workbook.json_writer import write_errors_json
+
+    _remove([paths["xlsx"], paths["pdf"], paths["json"]])
+    write_errors_json(list(exc.problems), paths["errors"], path.name)
+    return RunReport(
+        workbook=path.name,
+        status="invalid",
+        exit_code=2,
+        outputs=[str(paths["errors"])],
+        messages=[str(p) for p in exc.problems],
+        seconds=time.perf_counter() - t0,
+        timings_s=dict(watch.seconds),
+    )
+
+
 def _write_outputs(outcome: ProjectOutcome, paths: dict[str, Path], watch: _Stopwatch, report: bool) -> list[Path]:
     from servosize.workbook.json_writer import write_results_json
     from servosize.workbook.results_writer import write_results_workbook
@@ -449,7 +485,11 @@ def _write_outputs(outcome: ProjectOutcome, paths: dict[str, Path], watch: _Stop
         from servosize.report import render_report
 
         with watch.stage("report"):
-            render_report(outcome, paths["pdf"])
+            try:
+                render_report(outcome, paths["pdf"])
+            except BaseException:
+                _remove([paths["pdf"]])  # a failed render must not leave the previous run's report
+                raise
         written.append(paths["pdf"])
     return written
 

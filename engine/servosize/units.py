@@ -43,6 +43,8 @@ _UNIT_CHARS = re.compile(r"^[A-Za-z0-9µΩ°%/*^·²³.,()\s_\-]*$")
 _BIG_POWER = re.compile(r"(\^|\*\*)\s*[-+]?\s*\(?\s*(\d{3,}|\d+\s*(\^|\*\*))")
 _NUMERIC_BASE = re.compile(r"[\d.)]\s*(\^|\*\*)")  # only unit names take exponents: no 9^99, no (..)^2
 MAX_UNIT_CHARS = 40
+_NM_ALIAS = re.compile(r"(?<![A-Za-z])([kmµu]?)Nm(?![A-Za-z])")
+_REV_ALIAS = re.compile(r"(?<![A-Za-z])rev(?![A-Za-z])")
 
 
 def check_unit_text(text: str) -> None:
@@ -72,6 +74,8 @@ def split_header(text: str) -> tuple[str, str | None]:
 @lru_cache(maxsize=512)
 def _parse(unit: str) -> pint.Quantity:
     check_unit_text(unit)  # before pint: it evaluates arithmetic, and 9^9^9 never returns
+    # Aliases engineers write (docs/intake.md): Nm, kNm, mNm (pint alone reads Nm as nanometres), rev.
+    unit = _REV_ALIAS.sub("revolution", _NM_ALIAS.sub(lambda m: f"{m.group(1)}N*m", unit))
     cleaned = unit.strip().replace("²", "^2").replace("·", " ").replace("Ω", "ohm")
     if cleaned in ("", "-", "1"):
         return ureg.Quantity(1.0)
@@ -106,12 +110,21 @@ def factor_to_si(unit: str, dimension: str) -> float:
     """
     dim = DIMENSIONS.get(dimension, dimension)
     q = _parse(unit)
+    if dimension == "speed" and _radian_power(q) != 1:
+        # pint treats the radian as dimensionless, so "1/min" or "Hz" would pass as an angular
+        # speed 2 pi too small. A datasheet's "1/min" means rev/min; make the user say so.
+        raise UnitProblem(f"'{unit}' names no angle: write an angular speed such as rpm, rev/min, deg/s or rad/s")
     want = ureg.get_dimensionality(dim) if dim != DIMENSIONLESS else ureg.dimensionless.dimensionality
     if q.dimensionality != want:
         raise UnitProblem(f"'{unit}' is not a unit of {dimension}")
     return float(q.to_base_units().magnitude) if dim != DIMENSIONLESS else float(
         q.to(ureg.dimensionless).magnitude
     )
+
+
+def _radian_power(q: pint.Quantity) -> int:
+    """Exponent of the radian in ``q``'s root units (rpm, deg/s, rad/s -> 1; 1/min, Hz -> 0)."""
+    return int(dict(q.to_root_units()._units).get("radian", 0))
 
 
 def to_si(value: float, unit: str, dimension: str) -> float:

@@ -56,7 +56,11 @@ def register(app: typer.Typer) -> None:
         if not workbook.is_file():
             err.print(f"[red]error:[/red] {workbook}: no such file")
             raise typer.Exit(2)
-        report = run_workbook(workbook, out, report=not no_report)
+        try:
+            report = run_workbook(workbook, out, report=not no_report)
+        except Exception as exc:  # an internal failure: reported in one line, exit 1 (results contract)
+            err.print(f"internal error: {type(exc).__name__}: {exc}", markup=False, highlight=False)
+            raise typer.Exit(1) from None
         if report.status == "invalid":
             err.print(f"[red]{workbook.name}: {len(report.messages)} problem(s); no results written[/red]")
             for m in report.messages:
