@@ -11,12 +11,11 @@ import time
 from pathlib import Path
 
 import dask
+import distributed
 import pytest
 
 from servosize.batch.runner import BatchOptions, run_batch
 from test_batch_helpers import make_workbook, stable_engine_hash, tiny_sizer  # noqa: F401 (autouse fixture)
-
-distributed = pytest.importorskip("distributed")
 
 
 def _intake(d: Path, slow: bool) -> None:
