@@ -13,7 +13,8 @@ import pytest
 
 from servosize.electrical.motor_model import InverterModel, MotorModel
 from servosize.mechanics.gearbox_load import GearboxLoad
-from servosize.selection.continuous import continuous_selection, evaluate, problem_limits
+from servosize.selection import continuous as continuous_module
+from servosize.selection.continuous import FEASIBILITY_TOL, continuous_selection, evaluate, problem_limits
 from servosize.selection.fits import build_catalog
 from servosize.selection.pyomo_continuous import build_model, load_terms, model_value
 from servosize.spec import GearboxSpec, Settings
@@ -308,6 +309,24 @@ def test_no_feasible_point_still_solves_and_reports_infeasible():
     assert res.solver.starts >= 1 and res.local_minima
     assert not any(m.feasible for m in res.local_minima)
     assert res.plot is not None and not res.plot.feasible.any()
+    # an infeasible point is never reported as the optimum; the least-infeasible points stay in
+    # local_minima, each marked feasible: false with its violation (> the feasibility tolerance)
+    assert res.optimum is None and res.plot.optimum is None
+    js = res.as_json()
+    assert js["status"] == "infeasible" and js["optimum"] is None and "motor_at_alpha" not in js
+    assert js["local_minima"]
+    for m in js["local_minima"]:
+        assert m["feasible"] is False and m["type"] == "infeasible"
+        assert m["violation"] > FEASIBILITY_TOL
+        # the violation is the exact one of the reported point, recomputed here (test's own eqs. 4.1-4.2)
+        a, b = m["alpha"], m["beta"]
+        cat = res.catalog
+        M = own_torque(ld, b, cat.motor_fits["J_m_kg_m2"](a) + cat.gearbox_fits["J_r_kg_m2"](b),
+                       cat.gearbox_fits["eta"](b))
+        g = max(np.sqrt(np.mean(M**2)) / cat.motor_fits["M_n_nm"](a),
+                np.max(np.abs(M)) / cat.motor_fits["M_max_nm"](a),
+                b * np.max(np.abs(ld.omega_l)) / cat.motor_fits["omega_max_rad_s"](a)) - 1.0
+        assert m["violation"] == pytest.approx(g, rel=1e-9, abs=1e-12)
 
 
 def test_json_contract_and_nearest_pairs_verified_by_the_sweep(load2000):
@@ -316,7 +335,9 @@ def test_json_contract_and_nearest_pairs_verified_by_the_sweep(load2000):
     res = continuous_selection(load2000, motors(), gearboxes(), Settings(objective="rms_torque"))
     js = res.as_json()
     assert js["objective"] == "rms_torque"
-    assert set(js["optimum"]) == {"alpha", "beta", "value"}
+    assert set(js["optimum"]) == {"alpha", "beta", "value", "feasible", "violation"}  # results.md + extension
+    assert js["optimum"]["feasible"] is True and js["optimum"]["violation"] <= FEASIBILITY_TOL
+    assert all(isinstance(m["feasible"], bool) and "violation" in m for m in js["local_minima"])
     assert {"name", "version", "termination", "starts", "seconds"} <= set(js["solver"])
     assert js["solver"]["name"] == "ipopt" and js["solver"]["starts"] >= 1
     assert js["local_minima"][0]["type"] == "global"
@@ -379,3 +400,113 @@ def test_nearest_pairs_reuse_a_given_sweep(load2000):
     key = [(p["motor"], p["gearbox"], p["feasible"]) for p in b]
     assert [(p["motor"], p["gearbox"], p["feasible"]) for p in a] == key
     assert [p["value"] for p in a] == pytest.approx([p["value"] for p in b], rel=1e-12)
+
+
+def test_nearest_pairs_only_use_gearboxes_the_sweep_has():
+    # a catalog row without eta (or J_in) cannot give the motor torque: the sweep skips it with a
+    # reason, and so must the beta axis of the continuous catalog (one rule, sweep.gearbox_variants),
+    # otherwise the nearest pairs pick a gearbox the sweep has no entry for. Here every ratio also has
+    # a row without eta, and one without J_in, with the same ratio and inertia as the good row.
+    ld = make_load(2000)
+    gbs = [*gearboxes(),
+           *[GearboxSpec(name=f"N{r}", ratio=float(r), J_in_kg_m2=J_r(float(r)), eta=None) for r in (3, 4, 5, 8, 10)],
+           *[GearboxSpec(name=f"J{r}", ratio=float(r), J_in_kg_m2=None, eta=ETA) for r in (3, 4, 5, 8, 10)]]
+    res = continuous_selection(ld, motors(), gbs, Settings(objective="rms_torque"))
+    assert res.status == "ok"
+    assert not [m for m in res.messages if "sweep has no entry" in m]
+    assert res.nearest and all(p.feasible is not None and p.value is not None for p in res.nearest)
+    assert all(p.gearbox.startswith("G") for p in res.nearest)
+    skipped = [m for m in res.messages if m.startswith("not on the beta axis")]
+    assert len(skipped) == 1
+    assert all(f"N{r} (eta missing" in skipped[0] and f"J{r} (J_in missing" in skipped[0] for r in (3, 4, 5, 8, 10))
+    # the same optimum as without the unusable rows (they carried no information)
+    ref = continuous_selection(ld, motors(), gearboxes(), Settings(objective="rms_torque"), verify_nearest=False)
+    assert res.optimum.value == pytest.approx(ref.optimum.value, rel=1e-9)
+
+
+def test_feasible_least_violation_point_is_always_optimised(monkeypatch):
+    # no feasible cell on a 3 x 3 grid (the feasible region lies between the cells), so the start
+    # begins with the least-violation problem (phase 1). The exact check is made to report a new
+    # extreme sample on the first 2 * MAX_ACTIVE_SET_ROUNDS - 1 phase-1 checks, so phase 1 spends
+    # its active-set rounds and turns feasible only at the end of its budget. The feasible phase-1
+    # point must still be optimised by a real objective solve: the optimum equals the one found from
+    # a fine grid (where no phase 1 runs), and the violation t is never compared with the objective.
+    from servosize.selection.pyomo_continuous import load_terms as terms_of
+    from servosize.selection.solver import get_solver
+
+    ld = make_load(300, J_L=0.006)
+    settings = Settings(objective="rms_torque")
+    ref = continuous_selection(ld, motors(), gearboxes(), settings, verify_nearest=False)
+    assert ref.status == "ok" and ref.plot.feasible.any()
+    merged = terms_of(ld).merged_index
+    inner = get_solver()
+    kinds: list[str] = []
+
+    class Recording:
+        def solve(self, model, options=None):
+            kinds.append("phase1" if hasattr(model, "t") else "objective")
+            return inner.solve(model, options=options)
+
+    real = continuous_module.evaluate
+    seen: set[int] = set()
+    injected = [0]
+    budget = 2 * continuous_module.MAX_ACTIVE_SET_ROUNDS - 1
+
+    def evaluate_with_new_extremes(catalog, load, objective, limits, alpha, beta):
+        ev = real(catalog, load, objective, limits, alpha, beta)
+        seen.update(merged[ev.k_max].tolist())
+        seen.update(merged[ev.k_min].tolist())
+        if np.size(alpha) == 1 and kinds and kinds[-1] == "phase1" and injected[0] < budget:
+            k = next(k for k in range(merged.size) if int(merged[k]) not in seen)
+            seen.add(int(merged[k]))
+            injected[0] += 1
+            ev = continuous_module.Evaluation(value=ev.value, g=ev.g, k_max=np.array([k]), k_min=ev.k_min)
+        return ev
+
+    monkeypatch.setattr(continuous_module, "evaluate", evaluate_with_new_extremes)
+    res = continuous_selection(ld, motors(), gearboxes(), settings, verify_nearest=False, grid=(3, 3), max_starts=1,
+                               solver=Recording())
+    assert not res.plot.feasible.any() and kinds[0] == "phase1"
+    assert kinds[-1] == "objective"
+    assert not [m for m in res.messages if "differs" in m]
+    assert res.status == "ok" and res.optimum.feasible
+    assert res.optimum.alpha == pytest.approx(ref.optimum.alpha, abs=1e-4)
+    assert res.optimum.beta == pytest.approx(ref.optimum.beta, rel=1e-4)
+    assert res.optimum.value == pytest.approx(ref.optimum.value, rel=1e-6)
+
+
+def test_reported_feasibility_uses_the_one_feasibility_tolerance(load2000):
+    # the grid cells count as feasible up to FEASIBILITY_TOL; a converged point must be judged by the
+    # same tolerance. The solver here returns the true optimum moved along alpha until u_5 is violated
+    # by 5 FEASIBILITY_TOL (a hypothetical inexact solve): that point is infeasible, not an optimum.
+    from servosize.selection.solver import get_solver
+
+    ld = load2000
+    settings = Settings(objective="rms_torque")
+    mots, gbs = motors(full=False), gearboxes()
+    cat = build_catalog(mots, gbs, ideal_gearbox=True)
+    lim, _ = problem_limits(cat, "rms_torque", settings)
+    inner = get_solver()
+    target = 5 * FEASIBILITY_TOL
+
+    def violation(a, b):
+        return float(evaluate(cat, ld, "rms_torque", lim, np.array([a]), np.array([b])).violation[0])
+
+    class Inexact:
+        def solve(self, model, options=None):
+            rep = inner.solve(model, options=options)
+            a_hi, b = float(model.alpha.value), float(np.exp(model.y.value))
+            a_lo = a_hi - 0.05
+            assert violation(a_lo, b) > target  # below the rated-torque boundary
+            for _ in range(60):
+                mid = 0.5 * (a_lo + a_hi)
+                a_lo, a_hi = (mid, a_hi) if violation(mid, b) > target else (a_lo, mid)
+            model.alpha.value = a_lo
+            return rep
+
+    res = continuous_selection(ld, mots, gbs, settings, ideal_gearbox=True, verify_nearest=False, solver=Inexact())
+    assert res.local_minima
+    for m in res.local_minima:
+        assert m.violation == pytest.approx(target, rel=1e-3)
+        assert m.feasible is False
+    assert res.optimum is None and res.status == "infeasible"

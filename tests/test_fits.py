@@ -7,6 +7,7 @@ import pytest
 
 from servosize.electrical.motor_model import MotorModel
 from servosize.selection.fits import build_catalog, fit_parameter, gearbox_points
+from servosize.selection.sweep import gearbox_variants
 from servosize.spec import GearboxSpec
 
 RPM = np.pi / 30.0
@@ -163,3 +164,45 @@ def test_parameter_missing_for_some_motors_is_fitted_over_the_others():
 def test_fewer_than_three_motors_is_rejected():
     with pytest.raises(ValueError, match="at least 3 motors"):
         build_catalog(thesis_motors()[:2], thesis_gearboxes())
+
+
+@pytest.mark.parametrize("allow_flipped", [True, False])
+def test_gearbox_points_are_the_sweep_variants(allow_flipped):
+    # one flipped-gearbox rule for the continuous catalog and the exact sweep (sec. 5.2.1): rows
+    # without J_in or eta are skipped by both with the same reason, a catalog row already marked
+    # flipped is dropped when flipping is off, a generated mirror has ratio 1/beta and J_in beta^2
+    gbs = [
+        *thesis_gearboxes(),
+        GearboxSpec(name="no-eta", ratio=6.0, J_in_kg_m2=0.03e-4, eta=None),
+        GearboxSpec(name="no-J", ratio=7.0, J_in_kg_m2=None, eta=0.95),
+        GearboxSpec(name="R1", ratio=0.1, J_in_kg_m2=2e-4, eta=0.96, flipped=True),  # lists the flip of R10
+    ]
+    pts = gearbox_points(gbs, allow_flipped)
+    variants, sweep_skipped = gearbox_variants(gbs, allow_flipped)
+    key = sorted((v.beta, v.name, v.J_r_kg_m2, v.eta, v.flipped, v.spec.name) for v in variants)
+    assert [(p.beta, p.name, p.J_r_kg_m2, p.eta, p.flipped, p.gearbox.name) for p in pts] == key
+    from servosize.selection.fits import gearbox_axis
+
+    assert gearbox_axis(gbs, allow_flipped)[0] == pts
+    skipped = gearbox_axis(gbs, allow_flipped)[1]
+    assert list(skipped) == sweep_skipped
+    names = {p.name for p in pts}
+    assert not names & {"no-eta", "no-J", "no-eta (flipped)", "no-J (flipped)"}
+    assert {s["gearbox"] for s in skipped} >= {"no-eta", "no-J"}
+    if allow_flipped:
+        assert "R1" in names and "8GP45-070hh010 (flipped)" not in names  # the listed mirror, not a second one
+        flip3 = [p for p in pts if p.name == "8GA50-070hh003 (flipped)"]
+        assert len(flip3) == 1 and flip3[0].beta == pytest.approx(1 / 3, rel=1e-15)
+        assert flip3[0].J_r_kg_m2 == pytest.approx(0.119e-4 * 9, rel=1e-12)
+    else:
+        assert not any(p.flipped for p in pts)
+        assert {"gearbox": "R1", "reason": "a flipped catalog row, and allow_flipped_gearboxes is no"} in skipped
+    cat = build_catalog(thesis_motors(), gbs, allow_flipped=allow_flipped)
+    assert cat.gearboxes == pts and cat.skipped_gearboxes == skipped
+    assert set(cat.gearbox_fits["eta"].labels) == set(cat.gearbox_fits["J_r_kg_m2"].labels) == names
+
+
+def test_catalog_without_a_usable_gearbox_is_rejected_with_the_reasons():
+    gbs = [GearboxSpec(name="bare", ratio=5.0)]
+    with pytest.raises(ValueError, match="bare: J_in and eta missing"):
+        build_catalog(thesis_motors(), gbs)

@@ -15,6 +15,25 @@ Steps of ``continuous_selection``:
    global optimum;
 5. the real motors and gearboxes neighbouring the optimum (alpha_j and beta_k on either
    side) are verified by the exact sweep of real pairs (sec. 5.5.1).
+
+Feasibility: a point is feasible when every normalised constraint g/limit - 1 of eq. 5.16,
+evaluated exactly on every sample, is at most ``FEASIBILITY_TOL``; the one tolerance is
+used for the grid cells, the phase-1 switch and the reported minima. Without any feasible
+grid cell each start first minimises the violation (phase 1, ``least_violation``); a
+feasible point found that way is only a start and is always optimised by a real objective
+solve (its own active-set rounds) before it is reported.
+
+Extensions of the ``continuous`` block of results.json (shared/spec/results.md):
+
+- ``optimum`` is only ever a feasible point; when no converged point is feasible it is null,
+  ``status`` is ``"infeasible"`` and the least-infeasible points are kept in
+  ``local_minima``;
+- every ``optimum`` and ``local_minima`` entry carries ``feasible`` (bool) and
+  ``violation`` (largest g/limit - 1, <= ``FEASIBILITY_TOL`` when feasible), and
+  ``local_minima`` entries a ``type`` (``global``, ``local`` or ``infeasible``);
+- ``status``, ``messages`` (also listing catalog gearboxes skipped from the beta axis, the
+  same rows the sweep skips), ``constraints``, ``seconds``, ``ipopt_solves``, ``fits``,
+  ``motor_order``, ``beta_bounds`` and, with an optimum, ``motor_at_alpha``.
 """
 
 from __future__ import annotations
@@ -56,7 +75,8 @@ that basin (with the default mu_init = 0.1 the log barrier pushed starts near a 
 boundary optima sit, into other basins; measured in bench/bench_continuous.py)."""
 MAX_ACTIVE_SET_ROUNDS = 4
 FEASIBILITY_TOL = 1e-5
-"""Largest normalised constraint value (g/limit - 1) counted as feasible."""
+"""Largest normalised constraint value (g/limit - 1) counted as feasible: grid cells, the
+phase-1 switch and the reported minima all use it (the only feasibility tolerance here)."""
 _CHUNK = 256
 
 
@@ -124,11 +144,14 @@ class ContinuousResult:
     messages : tuple of str
         Reasons and notes (skipped constraints, missing parameters).
     optimum : Minimum or None
-        Global minimum. [N m] (torques) or [J] (energies)
+        Global minimum, always feasible; None when no converged point is feasible (status
+        ``"infeasible"``) or none converged. [N m] (torques) or [J] (energies)
     local_minima : tuple of Minimum
-        Every distinct converged minimum, best first (Tables 5.4-5.6).
+        Every distinct converged minimum, best first (Tables 5.4-5.6); without a feasible
+        one, the least-infeasible points (``feasible`` false, ``kind`` ``"infeasible"``).
     nearest : tuple of NearestPair
-        Real pairs around the optimum verified by the exact sweep.
+        Real pairs around the optimum (without one, around the least-infeasible point)
+        verified by the exact sweep.
     solver : SolverReport or None
         Solver facts; ``starts`` is the number of Ipopt starts, ``seconds`` their total.
     catalog : ContinuousCatalog or None
@@ -160,6 +183,7 @@ class ContinuousResult:
         """The ``continuous`` block of results.json (shared/spec/results.md) plus extensions."""
         opt = None if self.optimum is None else {
             "alpha": self.optimum.alpha, "beta": self.optimum.beta, "value": self.optimum.value,
+            "feasible": self.optimum.feasible, "violation": self.optimum.violation,
         }
         solver = None
         if self.solver is not None:
@@ -543,6 +567,9 @@ def continuous_selection(
     limits, notes = problem_limits(catalog, obj, settings)
     if catalog.excluded:
         notes.append("not on the size index: " + ", ".join(f"{k} ({v})" for k, v in catalog.excluded.items()))
+    if catalog.skipped_gearboxes:
+        notes.append("not on the beta axis (as in the sweep): "
+                     + ", ".join(f"{g['gearbox']} ({g['reason']})" for g in catalog.skipped_gearboxes))
 
     # coarse grid (numpy, exact samples)
     lo, hi = catalog.beta_bounds
@@ -569,16 +596,15 @@ def continuous_selection(
     needs_samples = limits.peak or limits.saturation or obj == "peak_torque"
     kmax = ev.k_max.reshape(B.shape)
     kmin = ev.k_min.reshape(B.shape)
-    for i, j in cells:
-        # working set of per-sample constraints: extreme samples around the start cell
-        win = (slice(max(0, i - 2), i + 3), slice(max(0, j - 2), j + 3))
-        work = set(terms.merged_index[np.concatenate([kmax[win].ravel(), kmin[win].ravel()])].tolist())
-        a0, b0 = float(A[i, j]), float(B[i, j])
-        rep = None
-        phase1 = not feasible.any()
-        for _ in range(MAX_ACTIVE_SET_ROUNDS + (MAX_ACTIVE_SET_ROUNDS if phase1 else 0)):
+
+    def polish(a0: float, b0: float, work: set[int], least_violation: bool) -> tuple[Any, Any, Any, float, float]:
+        """Up to MAX_ACTIVE_SET_ROUNDS solves of one problem from (a0, b0), growing the working set."""
+        nonlocal solve_s, n_solves
+        rep = model = chk = None
+        for _ in range(MAX_ACTIVE_SET_ROUNDS):
             model = build_model(catalog, terms, obj, limits, alpha0=a0, beta0=b0, refs={"objective": ref},
-                                peak_samples=sorted(work) if needs_samples else None, least_violation=phase1)
+                                peak_samples=sorted(work) if needs_samples else None,
+                                least_violation=least_violation)
             rep = backend.solve(model, options=IPOPT_OPTIONS)
             solve_s += rep.seconds
             n_solves += 1
@@ -591,20 +617,38 @@ def continuous_selection(
             if needs_samples and not extra <= work:
                 work |= extra  # an extreme sample outside the working set: add it and re-solve
                 continue
-            if phase1 and float(chk.violation[0]) <= FEASIBILITY_TOL:
-                phase1 = False  # the least-violation problem found a feasible point: now optimise from it
-                continue
             break
+        return rep, model, chk, a0, b0
+
+    for i, j in cells:
+        # working set of per-sample constraints: extreme samples around the start cell
+        win = (slice(max(0, i - 2), i + 3), slice(max(0, j - 2), j + 3))
+        work = set(terms.merged_index[np.concatenate([kmax[win].ravel(), kmin[win].ravel()])].tolist())
+        a0, b0 = float(A[i, j]), float(B[i, j])
+        phase1 = not feasible.any()
+        if phase1:
+            # no feasible cell: minimise the violation first; a feasible point found that way is
+            # only a start, it is always optimised by a real objective solve below
+            rep, model, chk, a0, b0 = polish(a0, b0, work, least_violation=True)
+            if rep is not None and rep.ok and chk is not None and float(chk.violation[0]) <= FEASIBILITY_TOL:
+                phase1 = False
+                pa, pb = a0, b0
+                rep, model, chk, a0, b0 = polish(a0, b0, work, least_violation=False)
+                if rep is not None and not rep.ok:
+                    notes.append(f"objective solve from the feasible least-violation point (alpha {pa:.4g}, "
+                                 f"beta {pb:.4g}) failed: {rep.termination}")
+        else:
+            rep, model, chk, a0, b0 = polish(a0, b0, work, least_violation=False)
         if rep is None:  # max rounds = 0
             continue
         last = rep
         terminations.append(rep.termination)
-        if not rep.ok:
+        if not rep.ok or chk is None:
             continue
         v_exact, g_exact = float(chk.value[0]), float(chk.violation[0])
         if not phase1 and not np.isclose(model_value(model), v_exact, rtol=1e-3, atol=1e-12 * max(abs(v_exact), 1.0)):
             notes.append(f"NLP value {model_value(model):.6g} differs from the exact evaluation {v_exact:.6g}")
-        found.append(Minimum(a0, b0, v_exact, g_exact <= 1e-4, g_exact, rep.termination))
+        found.append(Minimum(a0, b0, v_exact, g_exact <= FEASIBILITY_TOL, g_exact, rep.termination))
     minima = _dedupe(found, float(np.log(hi / lo)))
     n_ok = sum(t in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "optimal", "locallyOptimal")
                for t in terminations)
@@ -622,7 +666,12 @@ def continuous_selection(
     ranked = [Minimum(m.alpha, m.beta, m.value, m.feasible, m.violation, m.termination,
                       "global" if k == 0 and m.feasible else ("local" if m.feasible else "infeasible"))
               for k, m in enumerate(minima)]
-    optimum = ranked[0] if ranked else None
+    # only a feasible minimum is an optimum; without one the least-infeasible points stay in
+    # local_minima (feasible: false, with their violation) and the optimum is None
+    optimum = ranked[0] if ranked and ranked[0].feasible else None
+    if ranked and optimum is None:
+        notes.append(f"no feasible point: smallest violation {ranked[0].violation:.3g} (g/limit - 1) at "
+                     f"alpha {ranked[0].alpha:.4g}, beta {ranked[0].beta:.4g}; no optimum reported")
     if feasible.any() and feasible_minima:
         best_grid = float(np.min(value[feasible]))
         # grid cells count as feasible up to FEASIBILITY_TOL, so a boundary cell may undercut the
@@ -630,9 +679,12 @@ def continuous_selection(
         if optimum is not None and optimum.value > best_grid * (1 + 1e-4) + 1e-12:
             notes.append(f"NLP optimum {optimum.value:.6g} above the best grid cell {best_grid:.6g}")
     nearest: list[NearestPair] = []
-    if verify_nearest and optimum is not None:
+    centre = optimum if optimum is not None else (ranked[0] if ranked else None)
+    if verify_nearest and centre is not None:
+        if optimum is None:
+            notes.append("nearest real pairs are those around the least-infeasible point")
         try:
-            nearest, more = nearest_pairs(catalog, optimum, load, settings, sweep=sweep)
+            nearest, more = nearest_pairs(catalog, centre, load, settings, sweep=sweep)
             notes.extend(more)
         except ImportError as exc:  # the sweep module is part of the engine; report if absent
             notes.append(f"nearest real pairs not verified: {exc}")

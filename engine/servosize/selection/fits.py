@@ -2,7 +2,9 @@
 
 The motors, ordered by rated torque, get the size index alpha_j = (j - 1)/(N - 1)
 (eq. 5.1); the gearboxes are indexed by their gear ratio beta_k, mirrored to 1/beta_k when
-flipped mounting is allowed (sec. 5.2.1), so beta spans [1/beta_max, beta_max]. Every
+flipped mounting is allowed (sec. 5.2.1), so beta spans [1/beta_max, beta_max]. The
+gearbox points are the mounted variants of the exact sweep (``selection.sweep.gearbox_variants``:
+one rule for both routes, rows without J_in or eta skipped with a reason). Every
 parameter the objectives of sec. 5.3.1 need is fitted over alpha (motors) or over
 ln(beta) (gearboxes) by one of two smooth families (sec. 5.2.2, eq. 5.2):
 
@@ -41,6 +43,7 @@ from typing import Any, Literal
 import numpy as np
 
 from servosize.electrical.motor_model import MotorModel
+from servosize.selection.sweep import gearbox_variants
 from servosize.spec import GearboxSpec
 
 Family = Literal["polynomial", "exp_polynomial"]
@@ -366,12 +369,14 @@ class GearboxPoint:
 
     ``gearbox`` is the catalog row as given; ``flipped`` says whether this point is that
     row mounted backwards (sec. 5.2.1), ratio 1/ratio and inertia J_in beta^2 (footnote 2).
+    Built from ``selection.sweep.GearboxVariant`` (``gearbox_axis``), so J_r and eta are
+    always given: rows without them are skipped, as in the sweep.
     """
 
     name: str
     beta: float
-    J_r_kg_m2: float | None
-    eta: float | None
+    J_r_kg_m2: float
+    eta: float
     flipped: bool
     gearbox: GearboxSpec
 
@@ -400,6 +405,9 @@ class ContinuousCatalog:
         Catalog motor -> why it is not on the size index.
     ideal_gearbox : bool
         J_r = 0 and eta = 1 (chapter 4) instead of the gearbox fits.
+    skipped_gearboxes : tuple of dict
+        Catalog gearbox rows not on the beta axis, ``{"gearbox": name, "reason": why}``; the
+        same rows ``selection.sweep.gearbox_variants`` leaves out of the sweep.
     """
 
     motors: tuple[MotorModel, ...]
@@ -411,6 +419,7 @@ class ContinuousCatalog:
     missing: dict[str, str]
     excluded: dict[str, str]
     ideal_gearbox: bool = False
+    skipped_gearboxes: tuple[dict[str, str], ...] = ()
 
     def has(self, name: str) -> bool:
         """True when the parameter has a fit (motor or gearbox)."""
@@ -449,32 +458,33 @@ def order_motors(motors: Sequence[MotorModel]) -> tuple[tuple[MotorModel, ...], 
     return tuple(placed), excluded
 
 
-def gearbox_points(gearboxes: Sequence[GearboxSpec], allow_flipped: bool) -> tuple[GearboxPoint, ...]:
-    """Gearboxes on the beta axis (sec. 5.2.1), mirrored when flipped mounting is allowed.
+def gearbox_axis(
+    gearboxes: Sequence[GearboxSpec], allow_flipped: bool
+) -> tuple[tuple[GearboxPoint, ...], tuple[dict[str, str], ...]]:
+    """Gearboxes on the beta axis (sec. 5.2.1) and the catalog rows left off it, with reasons.
 
-    A catalog row already marked ``flipped`` is used as given (and dropped when flipping is
-    not allowed); an unflipped row gets a mirror (1/beta, J_in beta^2, same eta) unless the
-    catalog already holds a flipped row with that ratio.
+    The points are exactly the mounted variants of the exact sweep
+    (``selection.sweep.gearbox_variants``), so the two routes share one rule: same variants,
+    same names (`` (flipped)`` for a generated mirror), the same reflected inertia (J_in beta^2
+    for a flipped mounting, footnote to Table 5.2), and the same skipped rows (no J_in or no
+    eta; a row already marked flipped when flipping is not allowed). Every gearbox the
+    continuous route can pick therefore has an entry in the sweep. Sorted by (beta, name).
     """
+    variants, skipped = gearbox_variants(gearboxes, allow_flipped)
     pts: list[GearboxPoint] = []
-    for g in gearboxes:
-        if g.ratio is None or not np.isfinite(g.ratio) or g.ratio <= 0:
+    left: list[dict[str, str]] = [dict(s) for s in skipped]
+    for v in variants:
+        if v.beta is None or not np.isfinite(v.beta) or v.beta <= 0:
+            left.append({"gearbox": v.name, "reason": f"ratio {v.beta!r} is not positive"})
             continue
-        if g.flipped and not allow_flipped:
-            continue
-        pts.append(GearboxPoint(g.name, float(g.ratio), g.J_in_kg_m2, g.eta, bool(g.flipped), g))
-    if allow_flipped:
-        flipped_ratios = [p.beta for p in pts if p.flipped]
-        for g in gearboxes:
-            if g.flipped or g.ratio is None or not np.isfinite(g.ratio) or g.ratio <= 0:
-                continue
-            r = 1.0 / float(g.ratio)
-            if any(abs(fr * float(g.ratio) - 1.0) <= 1e-5 for fr in flipped_ratios):
-                continue  # the catalog lists this mirror itself (Table 5.2); same rule as selection.sweep
-            J = None if g.J_in_kg_m2 is None else float(g.J_in_kg_m2) * float(g.ratio) ** 2
-            pts.append(GearboxPoint(f"{g.name} (flipped)", r, J, g.eta, True, g))
+        pts.append(GearboxPoint(v.name, float(v.beta), float(v.J_r_kg_m2), float(v.eta), bool(v.flipped), v.spec))
     pts.sort(key=lambda p: (p.beta, p.name))
-    return tuple(pts)
+    return tuple(pts), tuple(left)
+
+
+def gearbox_points(gearboxes: Sequence[GearboxSpec], allow_flipped: bool) -> tuple[GearboxPoint, ...]:
+    """Gearboxes on the beta axis (sec. 5.2.1): the points of ``gearbox_axis`` without the skipped rows."""
+    return gearbox_axis(gearboxes, allow_flipped)[0]
 
 
 def build_catalog(
@@ -532,9 +542,11 @@ def build_catalog(
             name, alpha[have], y, unit=unit, sign=sign, variable="alpha",
             labels=[m.name for m, h in zip(ordered, have, strict=True) if h], max_degree=max_degree,
         )
-    pts = gearbox_points(gearboxes, allow_flipped)
+    pts, skipped_gearboxes = gearbox_axis(gearboxes, allow_flipped)
     if not pts:
-        raise ValueError("continuous catalog needs at least one gearbox with a positive ratio")
+        why = "; ".join(f"{s['gearbox']}: {s['reason']}" for s in skipped_gearboxes)
+        raise ValueError("continuous catalog needs at least one usable gearbox (positive ratio, J_in and eta)"
+                         + (f", skipped: {why}" if why else ""))
     betas = np.array([p.beta for p in pts])
     bounds = (float(betas.min()), float(betas.max()))
     if bounds[1] <= bounds[0]:  # a single ratio: give beta a decade around it
@@ -566,4 +578,5 @@ def build_catalog(
         missing=missing,
         excluded=excluded,
         ideal_gearbox=ideal_gearbox,
+        skipped_gearboxes=skipped_gearboxes,
     )
