@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib import ticker
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from PIL import Image
 
 from servosize.results import ContinuousPlot, Curve, Envelope
 from servosize.units import split_header
@@ -48,11 +49,28 @@ def _figure(height_in: float, width_in: float = WIDTH_IN, *, left: float = 0.6, 
 
 
 def figure_bytes(fig: Figure, fmt: Literal["png", "svg"] = "png", dpi: int = 110) -> bytes:
-    """Render ``fig`` to PNG (``dpi``) or SVG bytes."""
+    """Render ``fig`` to PNG (``dpi``) or SVG bytes.
+
+    PNG: drawn once on the Agg canvas and saved as an opaque RGB image (the figures have a white
+    background, so dropping the alpha channel changes no pixel) with fast zlib compression.
+    WeasyPrint decodes and re-compresses every PNG it embeds, and splits an alpha channel into a
+    second, separately compressed soft-mask image, so RGB at ``compress_level`` 1 saves work twice
+    without changing the PDF's image data.
+    """
     buf = io.BytesIO()
-    meta = {"Software": None} if fmt == "png" else {"Date": None}
-    fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta)
-    fig.clear()
+    if fmt == "png":
+        fig.set_dpi(dpi)
+        canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+        canvas.draw()
+        rgba = canvas.buffer_rgba()
+        image = Image.frombuffer("RGBA", (rgba.shape[1], rgba.shape[0]), rgba, "raw", "RGBA", 0, 1)
+        image.convert("RGB").save(buf, format="PNG", compress_level=1, dpi=(dpi, dpi))
+    else:
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata={"Date": None})
+    # No ``fig.clear()``: it re-creates every Axes' ticks before dropping them (~70 ms for the
+    # 9-panel fits figure). The figure is garbage once returned; only its pixel buffer is freed now.
+    fig.canvas.renderer = None
+    fig.canvas._lastKey = None
     return buf.getvalue()
 
 
@@ -271,32 +289,48 @@ def continuous_figure(plot: ContinuousPlot | None, value_label: str = "objective
 
 
 def fits_figure(fits: Sequence[Curve], points: Sequence[Curve]) -> Figure | None:
-    """Catalog parameter fits against the catalog points (figs. 5.1, 5.3), one panel per fit."""
+    """Catalog parameter fits against the catalog points (figs. 5.1, 5.3), one panel per fit.
+
+    Kept light, as it has the most panels of the report: the fit's name (parameter and model)
+    is the panel title and a single figure legend explains line and dots, instead of a legend
+    per panel; at most 5 ticks per axis.
+    """
     if not fits and not points:
         return None
     n = max(len(fits), len(points))
     cols = min(n, 3)
     rows = -(-n // cols)
-    fig = _figure(2.3 * rows, left=0.7, wspace=0.45, hspace=0.45)
+    fig = _figure(2.3 * rows + 0.25, left=0.7, top=0.5, wspace=0.45, hspace=0.6)
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    handles: dict[str, Any] = {}
     for k in range(n):
         ax = axes[k]
+        title = ""
         if k < len(fits):
             f = fits[k]
-            ax.plot(_finite(f.x), _finite(f.y), color=_C[0], lw=1.2, label=f.name)
+            (line,) = ax.plot(_finite(f.x), _finite(f.y), color=_C[0], lw=1.2)
+            handles.setdefault("fit (model in the panel title)", line)
             ax.set_xlabel(f.x_label, fontsize=7)
             ax.set_ylabel(f.y_label, fontsize=7)
+            title = f.name
         if k < len(points):
             p = points[k]
-            ax.plot(_finite(p.x), _finite(p.y), "o", ms=3.5, color=_C[1], label=p.name)
+            (dots,) = ax.plot(_finite(p.x), _finite(p.y), "o", ms=3.5, color=_C[1])
+            handles.setdefault("catalog values", dots)
             if not ax.get_xlabel():
                 ax.set_xlabel(p.x_label, fontsize=7)
                 ax.set_ylabel(p.y_label, fontsize=7)
+            title = title or p.name
+        ax.set_title(title.replace(" (", "\n(", 1) if len(title) > 30 else title, fontsize=7)
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(ticker.MaxNLocator(nbins=5, steps=(1, 2, 2.5, 5, 10)))
         ax.grid(True, lw=0.3)
         ax.tick_params(labelsize=6)
-        ax.legend(fontsize=6)
     for ax in axes[n:]:
         ax.set_visible(False)
+    if handles:
+        fig.legend(list(handles.values()), list(handles), loc="upper center", ncols=len(handles), fontsize=7,
+                   frameon=False, bbox_to_anchor=(0.5, 1.0))
     return fig
 
 

@@ -10,11 +10,15 @@ WeasyPrint URL fetcher (``AssetFetcher``) serves only the report's own in-memory
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import gc
 import math
 import os
 import re
+import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -23,6 +27,7 @@ from typing import Any, Literal
 import jinja2
 from markupsafe import Markup
 from weasyprint import HTML
+from weasyprint.text.fonts import FontConfiguration
 from weasyprint.urls import URLFetcher, URLFetcherResponse
 
 from servosize import __version__
@@ -438,7 +443,12 @@ def _view(outcome: ProjectOutcome, figs: _Figures, ranking_limit: int, logo_src:
     }
 
 
+@functools.lru_cache(maxsize=8)
 def _environment(templates_dir: Path) -> jinja2.Environment:
+    """One Jinja2 environment per templates folder and process: the compiled template is kept.
+
+    ``auto_reload`` (the default) still picks up an edited template (it checks the file's mtime).
+    """
     return jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(templates_dir / "report")),
         autoescape=True,
@@ -447,6 +457,38 @@ def _environment(templates_dir: Path) -> jinja2.Environment:
         trim_blocks=True,
         lstrip_blocks=True,
     )
+
+
+_FONTS = threading.local()
+
+
+def _font_config() -> FontConfiguration:
+    """A Fontconfig/Pango font configuration per thread, reused by every report it renders.
+
+    WeasyPrint otherwise loads the system's font configuration and fonts afresh for each PDF.
+    The report declares no ``@font-face``, so nothing document-specific is ever added to it.
+    """
+    config = getattr(_FONTS, "config", None)
+    if config is None:
+        config = _FONTS.config = FontConfiguration()
+    return config
+
+
+@contextlib.contextmanager
+def _no_gc() -> Iterator[None]:
+    """Pause the cyclic garbage collector while rendering.
+
+    Matplotlib and WeasyPrint allocate hundreds of thousands of short-lived objects; each
+    automatic full collection also walks everything else alive in the process (the project's
+    results), ~15 % of the rendering time. Collection resumes afterwards as before.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def _logo_asset(logo: str | os.PathLike[str] | bytes | None) -> tuple[str, tuple[bytes, str]] | None:
@@ -489,17 +531,19 @@ def build_html(
     logo_asset = _logo_asset(logo)
     if logo_asset is not None:
         figs.assets[logo_asset[0]] = logo_asset[1]
-    view = _view(outcome, figs, ranking_limit, ASSET_SCHEME + logo_asset[0] if logo_asset else None)
-    t0 = time.perf_counter()
-    env = _environment(tdir)
-    html = env.get_template("report.html.j2").render(**view)
+    with _no_gc():
+        view = _view(outcome, figs, ranking_limit, ASSET_SCHEME + logo_asset[0] if logo_asset else None)
+        t0 = time.perf_counter()
+        env = _environment(tdir.resolve())
+        html = env.get_template("report.html.j2").render(**view)
     figs.assets["report.css"] = ((tdir / "report" / "report.css").read_bytes(), _MIME["css"])
     timings.html_s += time.perf_counter() - t0
     return html, figs.assets
 
 
 def _html_to_pdf(html: str, fetcher: AssetFetcher, target: str | os.PathLike[str]) -> None:
-    HTML(string=html, base_url=ASSET_SCHEME, url_fetcher=fetcher).write_pdf(target)
+    with _no_gc():
+        HTML(string=html, base_url=ASSET_SCHEME, url_fetcher=fetcher).write_pdf(target, font_config=_font_config())
 
 
 def render_report(

@@ -34,6 +34,7 @@ from openpyxl.styles import Alignment, Font, PatternFill
 from openpyxl.utils import get_column_letter
 from openpyxl.worksheet._write_only import WriteOnlyWorksheet
 from openpyxl.writer.excel import ExcelWriter
+from openpyxl.xml.functions import fromstring
 
 from servosize import __version__
 from servosize.atomic import atomic_path
@@ -60,6 +61,7 @@ F_ENERGY = "0.00"
 F_RPM = "0"
 F_PCT = "0.0"
 F_GENERAL = "General"
+_CHUNK = 400  # rows per parsed block of ``_Sheet.numeric_rows``
 
 
 # ----------------------------------------------------------------------------- sheet names
@@ -112,6 +114,7 @@ class _Sheet:
         self.ws = ws
         self.rows = 0
         self._formats: dict[str, Any] = {}
+        self._rows: Any = None  # the row stream (``_row_stream``), started by the first row
 
     def text(self, value: Any, *, bold: bool = False, wrap: bool = False) -> WriteOnlyCell | str | None:
         """A literal text cell: a user's ``=...``, ``#N/A`` stays text (never a formula)."""
@@ -144,8 +147,62 @@ class _Sheet:
         return c
 
     def append(self, cells: Iterable[Any]) -> None:
-        self.ws.append(list(cells))
+        if self._rows is None:
+            self._start()
+        self._rows.send(list(cells))
         self.rows += 1
+
+    def _start(self) -> None:
+        """Start the sheet's row stream (as ``WriteOnlyWorksheet.append`` would, on the first row).
+
+        The stream takes openpyxl rows (lists of values and cells) and pre-rendered ``<row>``
+        elements (``numeric_rows``). Widths, freeze panes and filters must be set before.
+        """
+        ws = self.ws
+        if ws._rows is not None:
+            raise RuntimeError("rows were appended to the sheet behind the _Sheet's back")
+        ws._get_writer()
+        ws._rows = self._rows = _row_stream(ws)
+        next(self._rows)
+
+    def numeric_rows(self, columns: Sequence[np.ndarray], formats: Sequence[str], n: int) -> None:
+        """Append ``n`` rows of numbers, column ``k`` from ``columns[k]`` with number format ``formats[k]``.
+
+        Same cells as ``append(self.num(...) ...)`` (a missing, NaN or infinite value leaves the
+        cell empty; numbers written as openpyxl writes them, ``%.16g``), but rendered as XML text
+        and parsed in blocks instead of one openpyxl cell object per value: the profile and node
+        sheets hold most of the workbook's cells.
+        """
+        if self._rows is None:
+            self._start()
+        letters = [get_column_letter(k + 1) for k in range(len(columns))]
+        styles = []
+        for fmt in formats:
+            if fmt == F_GENERAL:
+                styles.append("")
+                continue
+            cell = WriteOnlyCell(self.ws, 0.0)
+            cell.number_format = fmt
+            styles.append(f' s="{cell.style_id}"')
+        texts = []
+        for col in columns:
+            arr = np.asarray(col, dtype=float)[:n]
+            finite = np.isfinite(arr)
+            texts.append([f"{v:.16g}" if ok else None for v, ok in zip(arr.tolist(), finite.tolist(), strict=True)])
+        first = self.rows + 1
+        for start in range(0, n, _CHUNK):
+            parts = ["<sheetData>"]
+            for i in range(start, min(n, start + _CHUNK)):
+                r = first + i
+                parts.append(f'<row r="{r}">')
+                for k, t in enumerate(texts):
+                    v = t[i] if i < len(t) else None
+                    if v is not None:
+                        parts.append(f'<c r="{letters[k]}{r}"{styles[k]} t="n"><v>{v}</v></c>')
+                parts.append("</row>")
+            parts.append("</sheetData>")
+            self._rows.send(_XmlRows(fromstring("".join(parts))))
+        self.rows += n
 
     def header(self, names: Sequence[str]) -> None:
         self.append(self.text(n, bold=True) for n in names)
@@ -153,6 +210,30 @@ class _Sheet:
     def widths(self, widths: Sequence[float]) -> None:
         for i, w in enumerate(widths, start=1):
             self.ws.column_dimensions[get_column_letter(i)].width = w
+
+
+class _XmlRows(list):
+    """Pre-rendered ``<row>`` elements for ``_row_stream``."""
+
+
+def _row_stream(ws: WriteOnlyWorksheet) -> Any:
+    """``WriteOnlyWorksheet._write_rows`` (openpyxl 3.1), also taking ``_XmlRows`` blocks."""
+    xf = ws._writer.xf.send(True)
+    with xf.element("sheetData"):
+        row_idx = 1
+        try:
+            while True:
+                row = yield
+                if isinstance(row, _XmlRows):
+                    for el in row:
+                        xf.write(el)
+                        row_idx += 1
+                else:
+                    ws._writer.write_row(xf, ws._values_to_row(row, row_idx), row_idx)
+                    row_idx += 1
+        except GeneratorExit:
+            pass
+    ws._writer.xf.send(None)
 
 
 def _number(value: Any) -> float | int | None:
@@ -507,10 +588,8 @@ def _write_columns(wb: Workbook, title: str, columns: Mapping[str, np.ndarray]) 
         _finish_table(s, len(headers))
     s.rows = 0
     s.header(headers)
-    data = [np.where(np.isfinite(v), v, np.nan) for _, v in cols]
     fmts = [F_RATIO if split_header(h)[1] == "s" else F_GENERAL for h in headers]
-    for i in range(n):
-        s.append(s.num(d[i], fmts[k]) if i < len(d) else None for k, d in enumerate(data))
+    s.numeric_rows([v for _, v in cols], fmts, n)
     return s, headers, n
 
 
@@ -576,10 +655,7 @@ def _write_curves(wb: Workbook, title: str, a: AxisOutcome, objective: str | Non
     s.ws.freeze_panes = "A2"
     s.append(s.text(h, bold=True) if h else None for h in headers)
     n = max((len(c) for c in columns if c is not None), default=0)
-    for i in range(n):
-        s.append(
-            None if c is None or i >= len(c) else s.num(c[i], formats[k]) for k, c in enumerate(columns)
-        )
+    s.numeric_rows([np.empty(0) if c is None else c for c in columns], formats, n)
     b = 0
     anchor_col = get_column_letter(len(headers) + 2)
     row = 1
