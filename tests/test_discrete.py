@@ -404,3 +404,105 @@ def test_objective_curve_uses_the_shared_torque(energy_case):
         objective_curve(load, m, "price", betas)
     with pytest.raises(ValueError, match="R_pp"):
         objective_curve(load, thesis_motors()[9], "motor_energy", betas)
+
+
+# --------------------------------------------------------------------------- shared formulas
+def test_torque_parts_add_up_to_motor_torque_bit_for_bit(energy_case):
+    from servosize.selection.torque import rotor_torque, torque_parts
+
+    load, motors, _ = energy_case
+    betas = np.array([[0.5], [2.0], [7.0]])
+    J_m, J_r, eta, b_m = 1.3e-4, 2e-5, 0.93, 1e-3
+    M = motor_torque(load, betas, J_m, J_r, eta, b_m)
+    parts = torque_parts(load, J_m, J_r, eta, b_m)
+    np.testing.assert_array_equal(M, parts.at(betas))
+    np.testing.assert_array_equal(parts.c, rotor_torque(load, 1.0, J_m + J_r, b_m))
+    np.testing.assert_array_equal(parts.a, np.where(load.direct_flow, load.A / eta, load.A * eta))  # eq. 4.2
+    # the ideal-gearbox form of eq. 4.15, M = beta c + A / beta with c = rotor_torque at beta = 1
+    c = rotor_torque(load, 1.0, J_m, b_m)
+    np.testing.assert_array_equal(motor_torque(load, betas, J_m, 0.0, 1.0, b_m), betas * c + load.A / betas)
+    m = motors[9]
+    np.testing.assert_array_equal(dm.ideal_torque(load, m, betas), motor_torque(load, betas, m.J_m_kg_m2))
+
+
+def test_cycle_energy_is_the_integral_of_power_components(energy_case):
+    from servosize.electrical import power_components
+    from servosize.numerics import cycle_integral
+
+    load, motors, _ = energy_case
+    m = motors[9]
+    cm, _ = dm.current_model(m, "quadratic", with_inverter=True)
+    betas = np.array([[0.8], [1.5], [3.0]])
+    M = dm.ideal_torque(load, m, betas)
+    inv = (cm.k_i0, cm.k_i1, cm.k_i2)
+    pc = power_components(M, betas * load.omega_l, cm.k_t1, cm.k_t2, cm.R_pp, cm.k_f1, cm.k_f2, inv)
+    # moment form (geared_mean_power, shared with the sweep) against the per-sample powers
+    np.testing.assert_allclose(
+        dm.cycle_energy(load, M, betas, cm), cycle_integral(pc.p_el_tot_w, load.cycle_time_s), rtol=1e-13
+    )
+    # beyond the saturation torque the cycle energy is undefined (policy of electrical.losses)
+    tiny = dm.CurrentModel("quadratic", cm.k_t1, -cm.k_t1**2 / (4 * 0.5 * np.abs(M).max()), cm.R_pp, cm.k_f1, cm.k_f2)
+    assert np.isnan(dm.cycle_energy(load, M, betas, tiny)).any()
+
+
+# --------------------------------------------------------------------------- unbounded optima
+def constant_speed_load(A: float = 4.0, omega: float = 10.0, t_c: float = 1.0, samples: int = 500) -> GearboxLoad:
+    """A conveyor at constant speed against constant friction: omega_dot_l = 0, A > 0."""
+    from servosize.numerics import cycle_times
+
+    t = cycle_times(t_c, samples)
+    w = np.full(t.size, omega)
+    return GearboxLoad(t, t_c, w * t, w, np.zeros_like(t), np.full(t.size, A))
+
+
+def _conveyor_motor(name: str, k_f1: float, k_f2: float) -> MotorModel:
+    return MotorModel(
+        name=name, J_m_kg_m2=1e-4, M_n_nm=1.0, M_max_nm=3.0, k_t_nm_a=1.0, k_t1=1.0, k_t2=0.0, R_pp_ohm=2.0,
+        k_f1=k_f1, k_f2=k_f2, k_f1_linear=k_f1, k_f2_linear=k_f2, inverter=INVERTER,
+    )  # fmt: skip
+
+
+def test_constant_speed_load_optima_on_the_artificial_bound_are_unbounded():
+    """omega_dot_l = 0: beta_max = inf and M = A / beta falls for ever with beta.
+
+    The peak and RMS torques (and, without iron losses, the energies) have no optimum: their
+    search stops at the artificial wide-range bound, which must not be reported as one. With
+    iron losses the energy has a true interior optimum, which is reported.
+    """
+    import json
+
+    A, w, R = 4.0, 10.0, 2.0
+    load = constant_speed_load(A, w)
+    plain, iron = discrete_selection(
+        load, [_conveyor_motor("plain", 0.0, 0.0), _conveyor_motor("iron", 2e-3, 1e-5)], Settings()
+    )
+    for e in (plain, iron):
+        assert e.feasible and e.beta_min == pytest.approx(A * (1.0 + Settings().torque_margin) / 1.0)  # A_rms / M_lim
+        assert e.beta_max is None and "beta_max" in e.unbounded
+        assert e.beta_peak is None and e.m_peak_nm is None and "beta_peak" in e.unbounded
+        assert e.beta_rms is None and e.m_rms_nm is None and "beta_rms" in e.unbounded
+        assert any("peak_torque: unbounded" in msg and "artificial upper search bound" in msg for msg in e.messages)
+        assert any("beta_max unbounded" in msg for msg in e.messages)
+        j = json.loads(json.dumps(e.as_json(), allow_nan=False))
+        assert j["beta_peak"] is None and j["unbounded"] == list(e.unbounded)
+    for key in ("beta_e_mot", "beta_e_tot", "beta_e_mot_linear"):
+        assert getattr(plain, key) is None and key in plain.unbounded
+    assert plain.e_mot_j is None and plain.e_tot_j is None
+    # with iron losses: E(beta)/t_c = A w + 1.5 R (A / beta)^2 + k_f1 beta w + k_f2 beta^2 w^2, a true minimum
+    assert not {"beta_e_mot", "beta_e_tot", "beta_e_mot_linear"} & set(iron.unbounded)
+
+    def dE(b: float) -> float:
+        return -3.0 * R * A**2 / b**3 + 2e-3 * w + 2.0 * 1e-5 * b * w**2
+
+    b_ref = brentq(dE, 1.0, 1e3)
+    assert 4.0 < b_ref < 100.0
+    assert iron.beta_e_mot == pytest.approx(b_ref, rel=1e-6)
+    assert iron.beta_e_mot_linear == pytest.approx(b_ref, rel=1e-6)  # k_t2 = 0: both models agree
+    e_ref = A * w + 1.5 * R * (A / b_ref) ** 2 + 2e-3 * b_ref * w + 1e-5 * (b_ref * w) ** 2  # t_c = 1 s
+    assert iron.e_mot_j == pytest.approx(e_ref)
+
+
+def test_feasible_bounds_are_genuine_optima(case_entries):
+    """Optima on beta_min / beta_max (real constraints) are never marked unbounded."""
+    _, entries = case_entries
+    assert all(not e.unbounded for e in entries.values())

@@ -322,3 +322,69 @@ def test_two_point_fallback_when_no_third_point():
     model = characterise(spec, (), 10e3)
     assert model.iron_loss_method == "two_point" and model.k_f2 == 0.0
     assert model.k_f1 * RPM == pytest.approx(14.5877e-3, rel=1e-4)  # thesis Table 3.4
+
+
+# --------------------------------------------------------------------------- one power implementation
+def test_electric_power_is_power_components(sh100):
+    from servosize.electrical import power_components
+
+    M = np.linspace(-12.0, 45.0, 31)[:, None]  # beyond M_sat too: never masked per sample
+    w = np.linspace(-600.0, 600.0, 7)
+    inv = sh100.inverter
+    ref = power_components(
+        M, w, sh100.k_t1, sh100.k_t2, sh100.R_pp_ohm, sh100.k_f1, sh100.k_f2, (inv.k_i0_w, inv.k_i1_w_a, inv.k_i2_w_a2)
+    )
+    p = electric_power(M, w, sh100)
+    for name in ("current_a", "p_mech_w", "p_cu_w", "p_fe_w", "p_inv_w"):
+        np.testing.assert_array_equal(getattr(p, name), getattr(ref, name))
+    assert np.isfinite(p.p_el_tot_w).all() and p.p_el_tot_w.shape == (31, 7)
+    bare = power_components(M, w, sh100.k_t1, sh100.k_t2, sh100.R_pp_ohm, sh100.k_f1, sh100.k_f2)
+    assert bare.p_inv_w is None and bare.p_el_tot_w is None
+
+
+def test_mean_power_components_are_the_cycle_means_of_the_samples(sh100):
+    """The losses are linear in I^2, |I|, |omega|, omega^2: the moment form is exact."""
+    from servosize.electrical import mean_power_components, power_components
+
+    rng = np.random.default_rng(3)
+    M = rng.normal(0.0, 6.0, (5, 400))
+    w = rng.normal(0.0, 300.0, 400) * np.array([1.0, 2.0, 0.5, 3.0, 1.5])[:, None]
+    k = (sh100.k_t1, sh100.k_t2, sh100.R_pp_ohm, sh100.k_f1, sh100.k_f2)
+    inv = (4.0, 0.8, 0.2)
+    per = power_components(M, w, *k, inv)
+    i = per.current_a
+    mean = mean_power_components(
+        np.mean(M * w, axis=1), np.mean(i * i, axis=1), np.mean(i, axis=1), np.mean(np.abs(w), axis=1),
+        np.mean(w * w, axis=1), *k[2:], inv,
+    )
+    for name in ("p_mech_w", "p_cu_w", "p_fe_w", "p_inv_w", "p_el_w", "p_el_tot_w"):
+        np.testing.assert_allclose(getattr(mean, name), np.mean(getattr(per, name), axis=1), rtol=1e-13)
+    np.testing.assert_allclose(mean.current_a, np.sqrt(np.mean(i * i, axis=1)), rtol=1e-15)
+
+
+def test_saturation_policy_masks_only_cycle_values():
+    from servosize.electrical import undefined_beyond_saturation
+
+    out = undefined_beyond_saturation([1.0, 2.0, 3.0, 4.0], [5.0, 7.0, 7.0, 7.0], [6.0, 6.0, np.inf, np.nan])
+    np.testing.assert_array_equal(out, [1.0, np.nan, 3.0, 4.0])  # inf: no vertex; NaN: no model
+
+
+def test_rejected_three_point_fit_falls_back_consistently():
+    """M_2 below M_n at a lower speed: eq. 3.39 gives k_f2 < 0; model and description both use two points."""
+    from servosize.electrical.characterisation import describe
+    from servosize.electrical.motor_model import iron_loss_fits
+
+    spec = MotorSpec(**{**SH100.__dict__, "M_2_nm": 7.0})
+    model = characterise(spec, (), 10e3)
+    fits = iron_loss_fits(spec, model.k_t1, model.k_t2, "quadratic")
+    assert fits.three_point is not None and fits.three_point.k_f2 < 0
+    assert fits.used is fits.two_point and fits.three_point_note in model.notes
+    assert model.iron_loss_method == "two_point" and model.k_f2 == 0.0
+    assert model.k_f1 == fits.two_point.k_f1 and model.p_loss_star_w == fits.p_loss_star_w
+    assert model.k_f1_linear == iron_loss_fits(spec, model.k_t_nm_a, 0.0, "linear").two_point.k_f1
+    info = describe(spec, (), 10e3, model=model)
+    for block in info["losses"].values():
+        assert block["three_point"]["status"] == "rejected" and block["three_point"]["k_f2_w_rpm2"] is None
+        assert "negative coefficient" in block["three_point"]["note"]
+        assert block["used"]["method"] == "two_point"
+        assert block["used"]["k_f1_w_s_rad"] == block["two_point"]["k_f1_w_s_rad"]

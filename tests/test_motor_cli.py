@@ -85,3 +85,41 @@ def test_plot_refused_without_the_data(tmp_path):
     result = runner.invoke(app, ["motor", "SH-07060030", "--plot", str(out)])
     assert result.exit_code == 2
     assert "cannot plot" in result.output and not out.exists()
+
+
+def test_json_shows_the_two_point_fallback_when_the_three_point_fit_is_rejected(tmp_path):
+    """SH100 with M_2 = 7 N m at 2000 rpm (below M_n at a lower speed): eq. 3.39 gives k_f2 < 0.
+
+    The model falls back to the two-point fit (eq. 3.41); the JSON must not show the rejected
+    three-point coefficients as if they were in use, and every block must tell the same story.
+    """
+    row = "SH-BAD3,3000,10.0,40.5,7.9,6.2,32.3,5.3,1.62,1.81,4.22,6000,7.0,2000,4"
+    header = (
+        "Name,n_n [rpm],M_0 [N m],M_max [N m],M_n [N m],I_0 [A],I_max [A],I_n [A],k_t [N m/A],R_pp [ohm],"
+        "J_m [kg cm^2],n_max [rpm],M_2 [N m],n_2 [rpm],poles"
+    )
+    path = tmp_path / "bad3.csv"
+    path.write_text(header + "\n" + row + "\n")
+    info = _json("SH-BAD3", "--catalog", str(path))
+    for model in ("quadratic", "linear"):
+        block = info["losses"][model]
+        three, two, used = block["three_point"], block["two_point"], block["used"]
+        assert three["status"] == "rejected"
+        assert three["k_f1_w_rpm"] is None and three["k_f2_w_rpm2"] is None
+        assert f"{model} model: three-point iron losses gave a negative coefficient" in three["note"]
+        assert three["note"] in info["notes"]
+        assert two["status"] == "fitted" and two["k_f2_w_rpm2"] == 0.0
+        assert used["method"] == "two_point"
+        assert used["k_f1_w_rpm"] == two["k_f1_w_rpm"] and used["k_f2_w_rpm2"] == 0.0
+    # the two-point coefficients are the thesis' Table 3.4 ones (M_2 does not enter eq. 3.41)
+    assert info["losses"]["quadratic"]["used"]["k_f1_w_rpm"] == pytest.approx(14.5877e-3, rel=1e-4)
+    assert info["losses"]["linear"]["used"]["k_f1_w_rpm"] == pytest.approx(12.962e-3, rel=1e-4)
+
+
+def test_json_fit_status_for_an_accepted_three_point_fit():
+    info = _json("SH-10030100", "--catalog", "thesis-elau-sh100")
+    for model in ("quadratic", "linear"):
+        block = info["losses"][model]
+        assert block["three_point"]["status"] == "fitted" and block["three_point"]["note"] is None
+        assert block["used"]["method"] == "three_point"
+        assert block["used"]["k_f2_w_rpm2"] == block["three_point"]["k_f2_w_rpm2"]

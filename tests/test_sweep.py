@@ -286,3 +286,37 @@ def test_chunking_gives_the_same_numbers():
     for key in a.values:  # BLAS reductions may differ in the last bit with the chunk shape
         np.testing.assert_allclose(a.values[key], b.values[key], rtol=1e-13)
     np.testing.assert_array_equal(a.ranking, b.ranking)
+
+
+def test_sweep_energies_are_the_per_sample_powers_of_every_pair(result):
+    """Moment forms (mean_power_components) against power_components per sample, all pairs."""
+    from servosize.electrical import power_components, saturation_torque_nm
+    from servosize.selection.torque import motor_torque
+
+    load = sine_load()
+    checked = 0
+    for p in range(result.pairs):
+        m = result.motors[result.motor_index[p]]
+        var = result.variants[result.variant_index[p]]
+        M = motor_torque(load, var.beta, m.J_m_kg_m2, var.J_r_kg_m2, var.eta, m.b_m)
+        inv = (m.inverter.k_i0_w, m.inverter.k_i1_w_a, m.inverter.k_i2_w_a2)
+        pc = power_components(M, var.beta * load.omega_l, m.k_t1, m.k_t2, m.R_pp_ohm, m.k_f1, m.k_f2, inv)
+        e_mot, e_tot = result.values["e_mot_j"][p], result.values["e_tot_j"][p]
+        if np.max(np.abs(M)) > saturation_torque_nm(m.k_t1, m.k_t2):  # undefined (policy of electrical.losses)
+            assert np.isnan(e_mot) and np.isnan(e_tot)
+            continue
+        checked += 1
+        assert e_mot == pytest.approx(np.mean(pc.p_el_w) * T_C, rel=1e-12)
+        assert e_tot == pytest.approx(np.mean(pc.p_el_tot_w) * T_C, rel=1e-12)
+    assert checked >= result.pairs // 2
+
+
+def test_flipped_gearbox_torque_is_the_motor_torque_less_the_rotor_torque(result):
+    """The torque into a flipped gearbox's catalog output shaft: M - beta (J_m omega_dot_l + b_m omega_l)."""
+    load = sine_load()
+    p = _pair(result, "mid", "G5 (flipped)")
+    m = MOTORS[1]
+    beta = 0.2
+    M = hand_torque(load, beta, m.J_m_kg_m2 + 1e-5 * 25.0, 0.9)
+    into_gearbox = M - beta * m.J_m_kg_m2 * load.omega_dot_l
+    assert result.values["gearbox_torque_nm"][p] == pytest.approx(np.max(np.abs(into_gearbox)), rel=1e-12)

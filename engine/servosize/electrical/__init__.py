@@ -2,7 +2,8 @@
 
 The broadcasting pure functions used by the selection (shape-agnostic numpy):
 ``current_from_torque``, ``copper_loss_w``, ``iron_loss_w``, ``inverter_loss_w``,
-``continuous_torque_nm``, ``peak_torque_nm``, ``electric_power``, ``efficiency``; and
+``continuous_torque_nm``, ``peak_torque_nm``, ``power_components`` / ``electric_power``,
+``mean_power_components`` / ``geared_mean_power`` (cycle means), ``efficiency``; and
 ``characterise(spec, inverters, switching_frequency_hz) -> MotorModel``.
 """
 
@@ -15,8 +16,12 @@ from servosize.electrical.losses import (
     copper_loss_w,
     cycle_energy_j,
     electric_power,
+    geared_mean_power,
     inverter_loss_w,
     iron_loss_w,
+    mean_power_components,
+    power_components,
+    undefined_beyond_saturation,
 )
 from servosize.electrical.motor_model import ANALYSES, InverterModel, MotorModel, characterise
 from servosize.electrical.torque_current import current_from_torque, saturation_torque_nm, torque_from_current
@@ -35,10 +40,14 @@ __all__ = [
     "cycle_energy_j",
     "efficiency",
     "electric_power",
+    "geared_mean_power",
     "inverter_loss_w",
     "iron_loss_w",
+    "mean_power_components",
     "operating_envelope",
     "peak_torque_nm",
+    "power_components",
     "saturation_torque_nm",
     "torque_from_current",
+    "undefined_beyond_saturation",
 ]

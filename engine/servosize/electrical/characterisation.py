@@ -2,7 +2,8 @@
 
 Everything ``characterise`` decides plus the alternatives the thesis tabulates: both
 torque-current models (sec. 3.3) and, for each, the three-point and two-point iron-loss
-fits (sec. 3.4.3, Tables 3.3 and 3.4). SI values carry SI suffixes; the per-rpm
+fits (sec. 3.4.3, Tables 3.3 and 3.4), each with ``status`` (``fitted``, ``rejected`` with
+its ``note``, ``unavailable``) as ``characterise`` decided it. SI values carry SI suffixes; the per-rpm
 coefficients of the thesis tables are given beside them (``_w_rpm``, ``_w_rpm2``).
 """
 
@@ -13,9 +14,8 @@ from collections.abc import Sequence
 from typing import Any
 
 from servosize.electrical.efficiency import efficiency_at_rated
-from servosize.electrical.losses import RPM, fit_iron_losses
-from servosize.electrical.motor_model import MotorModel, characterise
-from servosize.electrical.torque_current import current_from_torque
+from servosize.electrical.losses import RPM, IronLossFit
+from servosize.electrical.motor_model import IronLossFits, MotorModel, characterise, iron_loss_fits
 from servosize.spec import InverterSpec, MotorSpec
 
 
@@ -36,25 +36,37 @@ def _coefficients(k_f1: float | None, k_f2: float | None) -> dict[str, float | N
     }
 
 
-def _loss_block(spec: MotorSpec, k1: float | None, k2: float | None) -> dict[str, Any]:
-    """P*_loss and the three- and two-point iron-loss fits for one torque-current model."""
-    empty = _coefficients(None, None)
-    block: dict[str, Any] = {"p_loss_star_w": None, "three_point": dict(empty), "two_point": dict(empty)}
-    R = spec.R_pp_ohm
-    if k1 is None or k2 is None or None in (R, spec.M_0_nm, spec.M_n_nm, spec.omega_n_rad_s):
-        return block
+def _fit_block(fit: IronLossFit | None, note: str | None) -> dict[str, Any]:
+    """One fit: coefficients when accepted; ``status`` ``fitted`` / ``rejected`` / ``unavailable``.
 
-    def inv(m: float) -> float:
-        return float(current_from_torque(m, k1, k2))
+    A rejected fit shows null coefficients (the model does not use them) and the note saying
+    why, which carries the rejected values.
+    """
+    if fit is None:
+        return {**_coefficients(None, None), "status": "unavailable", "note": None}
+    if note is not None:
+        return {**_coefficients(None, None), "status": "rejected", "note": note}
+    return {**_coefficients(fit.k_f1, fit.k_f2), "status": "fitted", "note": None}
 
-    i0, i_n = inv(spec.M_0_nm), inv(spec.M_n_nm)
-    two = fit_iron_losses(R, i0, i_n, spec.omega_n_rad_s)
-    block["p_loss_star_w"] = _clean(two.p_loss_star_w)
-    block["two_point"] = _coefficients(two.k_f1, two.k_f2)
-    if spec.M_2_nm is not None and spec.omega_2_rad_s is not None and spec.omega_2_rad_s != spec.omega_n_rad_s:
-        three = fit_iron_losses(R, i0, i_n, spec.omega_n_rad_s, inv(spec.M_2_nm), spec.omega_2_rad_s)
-        block["three_point"] = _coefficients(three.k_f1, three.k_f2)
-    return block
+
+def _loss_block(
+    spec: MotorSpec, k1: float | None, k2: float | None, label: str
+) -> tuple[dict[str, Any], IronLossFits | None]:
+    """P*_loss and the three- and two-point iron-loss fits for one torque-current model.
+
+    The fits and the choice between them are ``motor_model.iron_loss_fits``, the function
+    ``characterise`` uses, so the block agrees with the model's coefficients.
+    """
+    fits = iron_loss_fits(spec, k1, k2, label)
+    if fits is None:
+        empty = {"p_loss_star_w": None, "three_point": _fit_block(None, None), "two_point": _fit_block(None, None)}
+        return empty, None
+    block = {
+        "p_loss_star_w": _clean(fits.p_loss_star_w),
+        "three_point": _fit_block(fits.three_point, fits.three_point_note),
+        "two_point": _fit_block(fits.two_point, fits.two_point_note),
+    }
+    return block, fits
 
 
 def describe(
@@ -84,12 +96,13 @@ def describe(
         ``efficiency_rated``, ``inverter``, ``skipped``, ``notes``; None where data lack.
     """
     m = model or characterise(spec, inverters, switching_frequency_hz)
-    quad = _loss_block(spec, m.k_t1, m.k_t2)
-    lin = _loss_block(spec, m.k_t_nm_a, 0.0 if m.k_t_nm_a is not None else None)
+    quad, _ = _loss_block(spec, m.k_t1, m.k_t2, "quadratic")
+    lin, fits_l = _loss_block(spec, m.k_t_nm_a, 0.0 if m.k_t_nm_a is not None else None, "linear")
     quad["used"] = {"method": m.iron_loss_method, **_coefficients(m.k_f1, m.k_f2)}
     if m.p_loss_star_w is not None:
         quad["p_loss_star_w"] = _clean(m.p_loss_star_w)
-    lin_method = None if m.k_f1_linear is None else m.iron_loss_method
+    # the linear model's own choice (it may differ from the quadratic model's)
+    lin_method = None if m.k_f1_linear is None or fits_l is None or fits_l.used is None else fits_l.used.method
     lin["used"] = {"method": lin_method, **_coefficients(m.k_f1_linear, m.k_f2_linear)}
     inverter = None
     if m.inverter is not None:

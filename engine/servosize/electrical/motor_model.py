@@ -171,29 +171,78 @@ def _quadratic(spec: MotorSpec, k_t: float | None, notes: list[str]) -> tuple[fl
     return None, None, None
 
 
-def _iron_fit(
-    spec: MotorSpec, R_pp: float, k1: float, k2: float, label: str, notes: list[str]
-) -> IronLossFit | None:
-    """Iron-loss coefficients of sec. 3.4.3 for one torque-current model, or None."""
+@dataclass(frozen=True)
+class IronLossFits:
+    """The iron-loss fits of sec. 3.4.3 for one torque-current model, and the one it uses.
+
+    The single decision behind ``characterise`` (k_f1, k_f2) and ``servosize motor --json``
+    (``losses`` block), so that both always agree.
+
+    Attributes
+    ----------
+    p_loss_star_w : float
+        P*_loss = 1.5 R_pp I'_0^2 (eq. 3.38). [W]
+    two_point : IronLossFit
+        eq. 3.41 (k_f2 = 0).
+    three_point : IronLossFit or None
+        eq. 3.39 through the third point (M_2, n_2); None without one.
+    used : IronLossFit or None
+        The three-point fit when it has no negative coefficient, else the two-point fit; None
+        when the two-point fit too gives k_f1 < 0 (I'_0 < I'_n).
+    three_point_note, two_point_note : str or None
+        Why that fit was rejected (None when it was not).
+    """
+
+    p_loss_star_w: float
+    two_point: IronLossFit
+    three_point: IronLossFit | None
+    used: IronLossFit | None
+    three_point_note: str | None = None
+    two_point_note: str | None = None
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """The rejection notes, three-point first."""
+        return tuple(n for n in (self.three_point_note, self.two_point_note) if n is not None)
+
+
+def iron_loss_fits(spec: MotorSpec, k1: float | None, k2: float | None, label: str) -> IronLossFits | None:
+    """Iron-loss coefficients of sec. 3.4.3 for one torque-current model (k1, k2), or None.
+
+    None when the datasheet lacks R_pp, M_0, M_n or n_n > 0, or the model is unknown. The
+    three-point fit (eq. 3.39) is preferred; it is rejected, with a note, when it gives a
+    negative coefficient, and the two-point fit (eq. 3.41) is used; none is used when that
+    gives k_f1 < 0 (M_0 < M_n).
+    """
+    R_pp = spec.R_pp_ohm
+    if k1 is None or k2 is None or not _given(R_pp, spec.M_0_nm, spec.M_n_nm, spec.omega_n_rad_s):
+        return None
+    if not spec.omega_n_rad_s > 0:
+        return None
+
     def inv(m: float) -> float:
         return float(current_from_torque(m, k1, k2))
 
     i0, i_n = inv(spec.M_0_nm), inv(spec.M_n_nm)
-    fit = None
+    two = fit_iron_losses(R_pp, i0, i_n, spec.omega_n_rad_s)
+    three = None
+    note3 = note2 = None
+    used = None
     if _given(spec.M_2_nm, spec.omega_2_rad_s) and spec.omega_2_rad_s != spec.omega_n_rad_s:
-        fit = fit_iron_losses(R_pp, i0, i_n, spec.omega_n_rad_s, inv(spec.M_2_nm), spec.omega_2_rad_s)
-        if fit.k_f1 < 0 or fit.k_f2 < 0:
-            notes.append(
+        three = fit_iron_losses(R_pp, i0, i_n, spec.omega_n_rad_s, inv(spec.M_2_nm), spec.omega_2_rad_s)
+        if three.k_f1 < 0 or three.k_f2 < 0:
+            note3 = (
                 f"{label} model: three-point iron losses gave a negative coefficient "
-                f"(k_f1 = {fit.k_f1:.4g}, k_f2 = {fit.k_f2:.4g}); two-point model used (eq. 3.41)"
+                f"(k_f1 = {three.k_f1:.4g}, k_f2 = {three.k_f2:.4g}); two-point model used (eq. 3.41)"
             )
-            fit = None
-    if fit is None:
-        fit = fit_iron_losses(R_pp, i0, i_n, spec.omega_n_rad_s)
-    if fit.k_f1 < 0:
-        notes.append(f"{label} model: I'_0 < I'_n (M_0 < M_n), so iron losses cannot be derived (eq. 3.41)")
-        return None
-    return fit
+        else:
+            used = three
+    if used is None:
+        if two.k_f1 < 0:
+            note2 = f"{label} model: I'_0 < I'_n (M_0 < M_n), so iron losses cannot be derived (eq. 3.41)"
+        else:
+            used = two
+    return IronLossFits(two.p_loss_star_w, two, three, used, note3, note2)
 
 
 def characterise(
@@ -261,17 +310,18 @@ def characterise(
     k_f1 = k_f2 = k_f1_lin = k_f2_lin = None
     p_star = p_star_lin = None
     iron_method = None
-    can_fit = _given(R, spec.M_0_nm, spec.M_n_nm, spec.omega_n_rad_s) and spec.omega_n_rad_s > 0
-    if can_fit and k1 is not None:
-        fit_q = _iron_fit(spec, R, k1, k2, "quadratic", notes)
-        p_star = 1.5 * R * i0f**2  # eq. 3.38
-        if fit_q is not None:
-            k_f1, k_f2, iron_method = fit_q.k_f1, fit_q.k_f2, fit_q.method
-    if can_fit and k_t is not None:
-        fit_l = _iron_fit(spec, R, k_t, 0.0, "linear", notes)
-        p_star_lin = 1.5 * R * (spec.M_0_nm / k_t) ** 2  # eq. 3.38 with g_l
-        if fit_l is not None:
-            k_f1_lin, k_f2_lin = fit_l.k_f1, fit_l.k_f2
+    fits_q = iron_loss_fits(spec, k1, k2, "quadratic")
+    if fits_q is not None:
+        notes.extend(fits_q.notes)
+        p_star = fits_q.p_loss_star_w  # eq. 3.38
+        if fits_q.used is not None:
+            k_f1, k_f2, iron_method = fits_q.used.k_f1, fits_q.used.k_f2, fits_q.used.method
+    fits_l = iron_loss_fits(spec, k_t, 0.0, "linear")
+    if fits_l is not None:
+        notes.extend(fits_l.notes)
+        p_star_lin = fits_l.p_loss_star_w  # eq. 3.38 with g_l
+        if fits_l.used is not None:
+            k_f1_lin, k_f2_lin = fits_l.used.k_f1, fits_l.used.k_f2
     if spec.k_f1 is not None:  # pre-fitted: used as given
         k_f1, k_f2, iron_method = spec.k_f1, spec.k_f2 if spec.k_f2 is not None else 0.0, "catalog"
         if spec.k_f2 is None:

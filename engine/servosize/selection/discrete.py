@@ -36,6 +36,14 @@ for an infeasible one the optima are still computed, for information, over the w
 drive the load are not optimised, as in Table 4.3, which also saves the costly per-sample
 solves). Energies with the quadratic model are additionally kept
 where max_t |M| stays below the model's saturation torque (no current gives more, eq. 3.20).
+The wide range is also used above beta_min when beta_max is unbounded (a load without
+acceleration or damping torque, e.g. a constant-speed conveyor: ||c|| = 0).
+
+Bounds of the wide range are artificial: an optimum found on one (within ``_BOUND_REL``) is
+no optimum (the objective still improves beyond it, e.g. the peak torque A / beta of a
+constant-speed load), so its ratio and value are reported as null, the field is listed in
+``DiscreteEntry.unbounded`` and a message says so. Optima on beta_min, beta_max or a
+saturation edge are genuine constrained optima and are reported.
 
 The energies are signed cycle integrals (regenerated energy is credited, eqs. 4.6-4.7).
 """
@@ -52,18 +60,18 @@ from pyomo.common.collections import ComponentMap
 
 from servosize.electrical import (
     MotorModel,
-    copper_loss_w,
-    current_from_torque,
-    inverter_loss_w,
+    geared_mean_power,
     iron_loss_w,
     saturation_torque_nm,
+    undefined_beyond_saturation,
 )
+from servosize.electrical.losses import copper_coefficient_w_a2
 from servosize.mechanics.gearbox_load import GearboxLoad
 from servosize.numerics import cycle_integral, cycle_mean, cycle_rms
 from servosize.results import SolverReport
 from servosize.selection import pyomo_discrete as pd
 from servosize.selection.solver import SolverBackend, get_solver
-from servosize.selection.torque import motor_torque
+from servosize.selection.torque import TorqueParts, motor_torque, rotor_torque, torque_parts
 from servosize.spec import Settings
 
 CurveObjective = Literal["rms_torque", "motor_energy", "motor_energy_linear", "total_energy", "peak_torque"]
@@ -77,6 +85,16 @@ CURVE_OBJECTIVES: tuple[CurveObjective, ...] = (
 
 WIDE_RANGE = 100.0
 """Half-width, as a factor around beta*_Mrms, of the search range of an infeasible motor."""
+
+_BOUND_REL = 1e-6  # an optimum within this relative distance of an artificial bound sits on it
+# objective -> (ratio key, value key) of the optima in DiscreteEntry
+_OPTIMA: dict[str, tuple[str, str]] = {
+    "rms_torque": ("beta_rms", "m_rms_nm"),
+    "motor_energy": ("beta_e_mot", "e_mot_j"),
+    "total_energy": ("beta_e_tot", "e_tot_j"),
+    "peak_torque": ("beta_peak", "m_peak_nm"),
+    "motor_energy_linear": ("beta_e_mot_linear", "e_mot_linear_j"),
+}
 
 _GRID = 96  # coarse log grid of beta: starting points and the saturation interval
 _SAT_MARGIN = 1e-6  # relative distance kept from the saturation torque
@@ -123,6 +141,11 @@ class DiscreteEntry:
         ``objective`` and ``motors`` (how many motors shared the Pyomo model).
     messages : tuple of str
         Why a value is missing, solver failures, notes.
+    unbounded : tuple of str
+        Fields that are null because they are unbounded rather than not computable:
+        ``beta_max`` (no acceleration or damping torque, M_rms falls for ever with beta) and
+        the ratio keys (``beta_peak``, ``beta_e_mot``, ...) of optima that sat on an
+        artificial bound of the search range (their values are null too). Extension.
     """
 
     motor: str
@@ -143,6 +166,7 @@ class DiscreteEntry:
     epsilon_limit_w_s: float | None = None
     solver: tuple[dict[str, Any], ...] = ()
     messages: tuple[str, ...] = ()
+    unbounded: tuple[str, ...] = ()
 
     def as_json(self) -> dict[str, Any]:
         """The ``discrete`` entry of results.json (shared/spec/results.md) plus extensions."""
@@ -165,6 +189,7 @@ class DiscreteEntry:
             "epsilon_limit_w_s": self.epsilon_limit_w_s,
             "solver": [dict(s) for s in self.solver],
             "messages": list(self.messages),
+            "unbounded": list(self.unbounded),
         }
 
 
@@ -244,20 +269,17 @@ def current_model(
 def cycle_energy(load: GearboxLoad, M: np.ndarray, beta: np.ndarray | float, cm: CurrentModel) -> np.ndarray:
     """Energy per cycle for motor torques M (candidates x samples) at gear ratios beta. [J]
 
-    E = int (M omega_m + P_Cu + P_Fe [+ P_inv]) dt with omega_m = beta omega_l (eqs. 4.6-4.7),
-    current from ``electrical.current_from_torque`` (eq. 3.20). Where |M| exceeds the
-    saturation torque at some sample the energy is undefined and NaN is returned for that
-    candidate (no current produces the torque; the curve has no value there).
+    E = int (M omega_m + P_Cu + P_Fe [+ P_inv]) dt with omega_m = beta omega_l (eqs. 4.6-4.7):
+    t_c times the cycle-mean powers of ``electrical.losses.geared_mean_power`` (the sweep's
+    function too; equal to the integral of ``power_components`` per sample, to rounding).
+    Where |M| exceeds the saturation torque at some sample the energy is undefined and NaN
+    is returned for that candidate (``electrical.losses.undefined_beyond_saturation``, the
+    policy stated there).
     """
-    beta = np.asarray(beta, dtype=float)
-    omega_m = beta * load.omega_l
-    current = current_from_torque(M, cm.k_t1, cm.k_t2)
-    power = M * omega_m + copper_loss_w(current, cm.R_pp) + iron_loss_w(omega_m, cm.k_f1, cm.k_f2)
-    if cm.with_inverter:
-        power = power + inverter_loss_w(current, cm.k_i0, cm.k_i1, cm.k_i2)
-    energy = cycle_integral(power, load.cycle_time_s)
-    saturated = np.max(np.abs(M), axis=-1) > cm.m_sat_nm
-    return np.where(saturated, np.nan, energy)
+    inverter = (cm.k_i0, cm.k_i1, cm.k_i2) if cm.with_inverter else None
+    pc = geared_mean_power(M, beta, load.omega_l, cm.k_t1, cm.k_t2, cm.R_pp, cm.k_f1, cm.k_f2, inverter)
+    energy = (pc.p_el_tot_w if cm.with_inverter else pc.p_el_w) * load.cycle_time_s  # eqs. 4.6-4.7
+    return undefined_beyond_saturation(energy, np.max(np.abs(M), axis=-1), cm.m_sat_nm)
 
 
 def ideal_torque(load: GearboxLoad, motor: MotorModel, beta: np.ndarray | float) -> np.ndarray:
@@ -332,8 +354,8 @@ class RmsMoments:
 
 
 def rms_moments(load: GearboxLoad, J_m: float, b_m: float = 0.0) -> RmsMoments:
-    """The moments of eq. 4.9 for one motor."""
-    c = J_m * load.omega_dot_l + b_m * load.omega_l
+    """The moments of eq. 4.9 for one motor (c = ``rotor_torque`` at beta = 1)."""
+    c = rotor_torque(load, 1.0, J_m, b_m)
     return RmsMoments(float(cycle_mean(c * c)), float(cycle_mean(load.A**2)), float(cycle_mean(c * load.A)))
 
 
@@ -355,11 +377,12 @@ def admissible_range(mom: RmsMoments, M_lim: float) -> tuple[float, float] | Non
 def linear_energy_coefficients(load: GearboxLoad, J_m: float, b_m: float, cm: CurrentModel) -> tuple[float, ...]:
     """W, Q, S, U of eq. 4.28 (with damping), E = beta^2 W + beta Q + S + U / beta^2. [J]"""
     t_c = load.cycle_time_s
-    k = 1.5 * cm.R_pp / cm.k_t1**2
-    c = J_m * load.omega_dot_l + b_m * load.omega_l
+    k = copper_coefficient_w_a2(cm.R_pp) / cm.k_t1**2  # P_Cu = k M^2 with the linear model
+    c = rotor_torque(load, 1.0, J_m, b_m)
     w, A = load.omega_l, load.A
-    W = float(cycle_integral(k * c * c + c * w + cm.k_f2 * w * w, t_c))
-    Q = float(cycle_integral(cm.k_f1 * np.abs(w), t_c))
+    # iron losses split by their growth in beta: k_f2 (omega_m)^2 -> W, k_f1 |omega_m| -> Q
+    W = float(cycle_integral(k * c * c + c * w + iron_loss_w(w, 0.0, cm.k_f2), t_c))
+    Q = float(cycle_integral(iron_loss_w(w, cm.k_f1, 0.0), t_c))
     S = float(cycle_integral(A * w + 2.0 * k * c * A, t_c))
     U = float(cycle_integral(k * A * A, t_c))
     return W, Q, S, U
@@ -385,6 +408,7 @@ class _Case:
     motor: MotorModel
     index: int
     c: np.ndarray | None = None
+    parts: TorqueParts | None = None  # M(beta) = parts.at(beta), the ideal_torque of this motor
     mom: RmsMoments | None = None
     epsilon: float | None = None
     epsilon_lim: float | None = None
@@ -392,10 +416,13 @@ class _Case:
     rng: tuple[float, float] | None = None
     lo: float = np.nan
     hi: float = np.nan
+    lo_artificial: bool = False  # lo, hi come from WIDE_RANGE, not from beta_min, beta_max
+    hi_artificial: bool = False
     values: dict[str, float | None] = field(default_factory=dict)
     sat_interval: tuple[tuple[float, float] | None] | None = None
     reports: list[dict[str, Any]] = field(default_factory=list)
     messages: list[str] = field(default_factory=list)
+    unbounded: list[str] = field(default_factory=list)
 
 
 def _log_grid(lo: float, hi: float, n: int = _GRID) -> np.ndarray:
@@ -461,7 +488,7 @@ def _saturation_interval(case: _Case, load: GearboxLoad, m_sat: float, start: fl
 
     def peak(b: np.ndarray) -> np.ndarray:
         b = np.asarray(b, dtype=float).reshape(-1, 1)
-        return np.max(np.abs(b * case.c + load.A / b), axis=-1)
+        return np.max(np.abs(case.parts.at(b)), axis=-1)  # = ideal_torque, parts computed once
 
     grid = _log_grid(lo, hi, 2 * _GRID)
     ok = peak(grid) <= limit
@@ -493,13 +520,14 @@ def _saturation_interval(case: _Case, load: GearboxLoad, m_sat: float, start: fl
     return float(a), float(b)
 
 
-def _prepare(case: _Case, load: GearboxLoad, settings: Settings, nu: float) -> None:
+def _prepare(case: _Case, load: GearboxLoad, settings: Settings) -> None:
     motor = case.motor
     if motor.J_m_kg_m2 is None:
         case.messages.append("rotor inertia J_m missing: no discrete analysis (eq. 4.8 needs it)")
         return
     J_m = float(motor.J_m_kg_m2)
-    case.c = J_m * load.omega_dot_l + motor.b_m * load.omega_l
+    case.parts = torque_parts(load, J_m, 0.0, 1.0, motor.b_m)  # M = beta c + A / beta (eq. 4.15)
+    case.c = case.parts.c
     case.mom = rms_moments(load, J_m, motor.b_m)
     beta_ref = case.mom.beta_star
     if motor.M_n_nm is not None:
@@ -520,15 +548,43 @@ def _prepare(case: _Case, load: GearboxLoad, settings: Settings, nu: float) -> N
     if case.feasible and np.isfinite(case.rng[1]):
         case.lo, case.hi = case.rng
     else:
-        if case.feasible:
-            case.messages.append("beta_max unbounded (no acceleration, no damping): wide range used above beta_min")
         ref = beta_ref if np.isfinite(beta_ref) else 1.0
         if not np.isfinite(beta_ref):
-            case.messages.append("beta*_Mrms undefined (load without torque or without acceleration): range 0.01..100")
+            case.messages.append(
+                f"beta*_Mrms undefined (load without torque or without acceleration): wide range around beta = 1, "
+                f"{1.0 / WIDE_RANGE:g}..{WIDE_RANGE:g}"
+            )
         case.lo, case.hi = ref / WIDE_RANGE, ref * WIDE_RANGE
+        case.lo_artificial = case.hi_artificial = True
         if case.feasible:
             case.lo = max(case.lo, case.rng[0])
+            case.lo_artificial = case.lo != case.rng[0]
             case.hi = max(case.hi, 10.0 * case.lo)
+            case.messages.append(
+                f"beta_max unbounded (no acceleration and no damping torque: M_rms = A_rms / beta falls for ever "
+                f"with beta): optima searched over beta = {case.lo:.6g}..{case.hi:.6g}, the upper bound artificial"
+            )
+
+
+def _drop_bound_optima(case: _Case) -> None:
+    """Optima on an artificial bound of the search range are no optima: null, listed, explained."""
+    for objective, (key_b, key_v) in _OPTIMA.items():
+        beta = case.values.get(key_b)
+        if beta is None:
+            continue
+        if case.hi_artificial and beta >= case.hi * (1.0 - _BOUND_REL):
+            side, bound = "upper", case.hi
+        elif case.lo_artificial and beta <= case.lo * (1.0 + _BOUND_REL):
+            side, bound = "lower", case.lo
+        else:
+            continue
+        case.values[key_b] = case.values[key_v] = None
+        case.unbounded.append(key_b)
+        case.messages.append(
+            f"{objective}: unbounded, the optimum sits on the artificial {side} search bound beta = {bound:.6g} "
+            f"(the objective still improves beyond it, no finite optimum in the admissible range); "
+            f"{key_b} and {key_v} not reported"
+        )
 
 
 def discrete_selection(
@@ -567,10 +623,9 @@ def discrete_selection(
         One per motor, in catalog order.
     """
     backend = solver or get_solver()
-    nu = load.moments().nu_w_s
     cases = [_Case(motor=m, index=i) for i, m in enumerate(motors)]
     for case in cases:
-        _prepare(case, load, settings, nu)
+        _prepare(case, load, settings)
     active = [c for c in cases if c.mom is not None]
     _solve_rms(active, load, backend, solver_options, joint)
     _solve_linear_energy(active, load, backend, solver_options, joint)
@@ -578,13 +633,29 @@ def discrete_selection(
     _solve_current_energy(active, load, backend, solver_options, False, cache)
     _solve_current_energy(active, load, backend, solver_options, True, cache)
     _solve_peak(active, load, backend, solver_options, joint)
+    for c in active:
+        _drop_bound_optima(c)
     return [_entry(c) for c in cases]
 
 
 def _solve_rms(cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend, options: Any, joint: bool) -> None:
     todo = [c for c in cases if np.isfinite(c.mom.beta_star)]
     for c in cases:
-        if not np.isfinite(c.mom.beta_star):
+        if np.isfinite(c.mom.beta_star):
+            continue
+        if c.mom.c2 == 0.0 and c.mom.a2 > 0.0:  # M_rms^2 = ||A||^2 / beta^2 (eq. 4.9)
+            c.unbounded.append("beta_rms")
+            c.messages.append(
+                "rms_torque: unbounded, M_rms = A_rms / beta falls for ever with beta (no acceleration or damping "
+                "torque); beta_rms and m_rms_nm not reported"
+            )
+        elif c.mom.a2 == 0.0 and c.mom.c2 > 0.0:  # M_rms^2 = beta^2 ||c||^2
+            c.unbounded.append("beta_rms")
+            c.messages.append(
+                "rms_torque: unbounded, M_rms = beta ||c|| falls for ever as beta decreases (no load torque); "
+                "beta_rms and m_rms_nm not reported"
+            )
+        else:
             c.messages.append("rms_torque: beta*_Mrms undefined (degenerate load)")
     # start at the arithmetic midpoint: the closed form (the log-midpoint) stays an independent check
     problems = [
@@ -662,7 +733,7 @@ def _solve_current_energy(
 
         def f(b: np.ndarray, cm: CurrentModel = cm, case: _Case = c) -> np.ndarray:
             b = np.asarray(b, dtype=float).reshape(-1, 1)
-            return cycle_energy(load, b * case.c + load.A / b, b, cm)
+            return cycle_energy(load, case.parts.at(b), b, cm)
 
         start = _start(f, lo, hi, guesses)
         if "template" not in cache:
@@ -677,11 +748,11 @@ def _solve_current_energy(
             "b_m": float(c.motor.b_m),
             "k_t1": cm.k_t1,
             "k_t2": cm.k_t2,
-            "alpha": 1.5 * cm.R_pp + cm.k_i2,
+            "alpha": copper_coefficient_w_a2(cm.R_pp) + cm.k_i2,  # I^2 terms: P_Cu (eq. 3.28) + P_inv
             "i1": cm.k_i1,
             # moments: mechanical power (eq. 4.16) and iron losses (eq. 4.17), beta > 0
-            "w2": float(cycle_integral(c.c * w + cm.k_f2 * w * w, t_c)),
-            "q1": float(cycle_integral(cm.k_f1 * np.abs(w), t_c)),
+            "w2": float(cycle_integral(c.c * w + iron_loss_w(w, 0.0, cm.k_f2), t_c)),
+            "q1": float(cycle_integral(iron_loss_w(w, cm.k_f1, 0.0), t_c)),
             "s0": float(cycle_integral(A * w, t_c)) + cm.k_i0 * t_c,
             "delta": _DELTA_REL * scale,
         }
@@ -705,7 +776,7 @@ def _solve_peak(cases: Sequence[_Case], load: GearboxLoad, backend: SolverBacken
     starts: dict[int, tuple[float, float]] = {}
     for c in todo:
         grid = _log_grid(c.lo, c.hi, 2 * _GRID)
-        absM = np.abs(grid[:, None] * c.c + A / grid[:, None])
+        absM = np.abs(c.parts.at(grid[:, None]))
         # the sample of largest |M| at each grid ratio (and its neighbours): the patterns t_i(beta)
         # of sec. 4.3.5 that can be active; the refinement below adds any that were missed
         top = np.argmax(absM, axis=1)
@@ -725,7 +796,7 @@ def _solve_peak(cases: Sequence[_Case], load: GearboxLoad, backend: SolverBacken
         for c, beta in zip(pending, betas, strict=True):
             if beta is None:
                 continue
-            absM = np.abs(beta * c.c + A / beta)
+            absM = np.abs(c.parts.at(beta))
             z_active = float(absM[active[c.index]].max())
             if absM.max() > z_active * (1.0 + 1e-9):
                 worst = np.flatnonzero(absM > z_active)
@@ -748,6 +819,7 @@ def _entry(c: _Case) -> DiscreteEntry:
     v = c.values
     rng = c.rng if c.feasible else None
     beta_max = None if rng is None or not np.isfinite(rng[1]) else rng[1]
+    unbounded = (["beta_max"] if rng is not None and not np.isfinite(rng[1]) else []) + c.unbounded
     return DiscreteEntry(
         motor=c.motor.name,
         epsilon_w_s=c.epsilon,
@@ -767,4 +839,5 @@ def _entry(c: _Case) -> DiscreteEntry:
         epsilon_limit_w_s=c.epsilon_lim,
         solver=tuple(c.reports),
         messages=tuple(c.messages),
+        unbounded=tuple(unbounded),
     )

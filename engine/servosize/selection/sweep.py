@@ -29,9 +29,11 @@ the catalog input shaft, so the ratio is 1/beta, the catalog inertia (given at t
 all of it assumed there, thesis footnote to Table 5.2) is reflected to the motor shaft as
 J_in beta^2, and eta is the same. The catalog limits stay attached to their shafts: n_in_max
 now bounds the *load-side* speed max |omega_l|, and M_out_max the *motor-side* torque into
-the gearbox, M - (1/beta)(J_m omega_dot_l + b_m omega_l) (for an unflipped gearbox the output
-torque is A). A flipped variant is generated for every unflipped catalog entry unless the
-catalog already holds a flipped entry of ratio 1/beta (Table 5.2 lists its mirrored rows).
+the gearbox, M - beta (J_m omega_dot_l + b_m omega_l) with the mounted ratio beta (the motor
+torque less the rotor's own inertia and damping torque, ``selection.torque.rotor_torque``; for
+an unflipped gearbox the output torque is A). A flipped variant is generated for every
+unflipped catalog entry unless the catalog already holds a flipped entry of ratio 1/beta
+(Table 5.2 lists its mirrored rows).
 
 Missing catalog values are never invented: a gearbox without J_in or eta cannot give the motor
 torque, so its pairs are left out of the sweep and listed in ``SweepResult.skipped`` with the
@@ -39,6 +41,12 @@ reason (as are motors without J_m); a missing limit (M_n, M_max, n_max, n_in_max
 inverter I_max, a current model) means that check is not applied and the entry lists it in
 ``unavailable_checks``; energies need the quadratic current model and R (``MotorModel.skipped``)
 and are null otherwise. A pair whose objective value is unavailable is not ranked.
+
+Energies: cycle means of the powers by ``electrical.losses.geared_mean_power`` from the
+per-pair cycle means of M omega_m, I^2, I, |omega_m|, omega_m^2 (no pairs x samples loss
+arrays; the discrete method's energies use the same function); the profiles of one pair by
+``electrical.losses.electric_power`` per sample. The saturation policy (energies NaN beyond
+M_sat, profiles unmasked) is stated in ``electrical.losses``.
 """
 
 from __future__ import annotations
@@ -50,9 +58,14 @@ from typing import Any
 import numpy as np
 
 from servosize.electrical import MotorModel, continuous_torque_nm, current_from_torque, saturation_torque_nm
-from servosize.electrical.losses import MissingMotorData, copper_loss_w, inverter_loss_w, iron_loss_w
+from servosize.electrical.losses import (
+    MissingMotorData,
+    electric_power,
+    geared_mean_power,
+    undefined_beyond_saturation,
+)
 from servosize.mechanics.gearbox_load import GearboxLoad
-from servosize.selection.torque import motor_torque
+from servosize.selection.torque import motor_torque, rotor_torque
 from servosize.spec import GearboxSpec, Settings
 
 CHECKS: tuple[str, ...] = (
@@ -306,18 +319,20 @@ class SweepResult:
             "M [N m]": M,
             "P_m [W]": M * omega_m,
         }
-        if motor.k_t1 is not None and motor.k_t2 is not None:
-            I = current_from_torque(M, motor.k_t1, motor.k_t2)
-            out["I [A]"] = I
-            if motor.R_pp_ohm is not None and motor.k_f1 is not None and motor.k_f2 is not None:
-                out["P_Cu [W]"] = copper_loss_w(I, motor.R_pp_ohm)
-                out["P_Fe [W]"] = iron_loss_w(omega_m, motor.k_f1, motor.k_f2)
-                p_el = out["P_m [W]"] + out["P_Cu [W]"] + out["P_Fe [W]"]  # eq. 3.45
-                if motor.inverter is not None:
-                    inv = motor.inverter
-                    out["P_inv [W]"] = inverter_loss_w(I, inv.k_i0_w, inv.k_i1_w_a, inv.k_i2_w_a2)
-                    p_el = p_el + out["P_inv [W]"]  # eq. 3.32
-                out["P_el [W]"] = p_el
+        if motor.k_t1 is None or motor.k_t2 is None:
+            return out
+        if motor.R_pp_ohm is None or motor.k_f1 is None or motor.k_f2 is None:
+            out["I [A]"] = current_from_torque(M, motor.k_t1, motor.k_t2)  # eq. 3.20
+            return out
+        pc = electric_power(M, omega_m, motor)  # per sample, saturation not masked (electrical.losses)
+        out["I [A]"] = pc.current_a
+        out["P_Cu [W]"] = pc.p_cu_w
+        out["P_Fe [W]"] = pc.p_fe_w
+        if pc.p_inv_w is None:
+            out["P_el [W]"] = pc.p_el_w  # eq. 3.45
+        else:
+            out["P_inv [W]"] = pc.p_inv_w
+            out["P_el [W]"] = pc.p_el_tot_w  # eq. 3.32
         return out
 
 
@@ -399,8 +414,6 @@ def sweep_pairs(
 
     mom = load.moments()
     t_c = load.cycle_time_s
-    w_abs_mean = float(np.mean(np.abs(load.omega_l)))
-    w_sq_mean = float(np.mean(load.omega_l**2))
     w_max = mom.omega_max_rad_s
 
     keys = ("m_rms_nm", "m_peak_nm", "e_mot_j", "e_tot_j", "i_rms_a", "i_peak_a", "gearbox_torque_nm")
@@ -420,7 +433,7 @@ def sweep_pairs(
         # torque on the catalog output shaft: A (unflipped), motor-side torque into the gearbox (flipped)
         tout = np.full(m_i.shape[0], a_abs_max)
         if flip.any():
-            inner = M[flip] - beta[flip] * (J_m[flip] * load.omega_dot_l + b_m[flip] * load.omega_l)
+            inner = M[flip] - rotor_torque(load, beta[flip], J_m[flip], b_m[flip])
             tout[flip] = np.max(np.abs(inner), axis=1)
         vals["gearbox_torque_nm"][sl] = tout
         has_i = np.isfinite(ma["k1"][m_i])
@@ -428,30 +441,34 @@ def sweep_pairs(
             rows = np.flatnonzero(has_i)
             Mi = M[rows]
             I = current_from_torque(Mi, ma["k1"][m_i[rows]][:, None], ma["k2"][m_i[rows]][:, None])  # eq. 3.20
-            i_sq = np.einsum("ij,ij->i", I, I) / N
-            i_mean = I.sum(axis=1) / N
             idx = start + rows
-            vals["i_rms_a"][idx] = np.sqrt(i_sq)
             vals["i_peak_a"][idx] = I.max(axis=1)
             b = beta[rows, 0]
             mi_r = m_i[rows]
-            p_mech = b * (Mi @ load.omega_l) / N  # mean of M omega_m, omega_m = beta omega_l (eq. 4.16)
-            p_cu = copper_loss_w(np.sqrt(i_sq), ma["R"][mi_r])  # <1.5 R_pp I^2> = 1.5 R_pp I_rms^2 (eq. 3.28)
-            p_fe = ma["kf1"][mi_r] * b * w_abs_mean + ma["kf2"][mi_r] * b * b * w_sq_mean  # eqs. 3.29-3.30
-            e_mot = t_c * (p_mech + p_cu + p_fe)
-            # <P_inv> = k_i0 + k_i1 <|I|> + k_i2 <I^2> (eq. 3.27, I >= 0)
-            e_inv = t_c * (ma["ki0"][mi_r] + ma["ki1"][mi_r] * i_mean + ma["ki2"][mi_r] * i_sq)
+            # cycle means of the powers from <M omega_l>, <I^2>, <I>, <|omega_l|>, <omega_l^2> (electrical.losses)
+            pc = geared_mean_power(
+                Mi,
+                b,
+                load.omega_l,
+                ma["k1"][mi_r],
+                ma["k2"][mi_r],
+                ma["R"][mi_r],
+                ma["kf1"][mi_r],
+                ma["kf2"][mi_r],
+                (ma["ki0"][mi_r], ma["ki1"][mi_r], ma["ki2"][mi_r]),
+                current=I,
+            )
+            vals["i_rms_a"][idx] = pc.current_a  # sqrt(<I^2>)
             ok = ma["energy"][mi_r] > 0
-            vals["e_mot_j"][idx] = np.where(ok, e_mot, np.nan)
-            vals["e_tot_j"][idx] = np.where(ok & (ma["total"][mi_r] > 0), e_mot + e_inv, np.nan)
+            vals["e_mot_j"][idx] = np.where(ok, t_c * pc.p_el_w, np.nan)
+            vals["e_tot_j"][idx] = np.where(ok & (ma["total"][mi_r] > 0), t_c * pc.p_el_tot_w, np.nan)
 
     beta_p = beta_v[vi]
     vals["omega_m_max_rad_s"] = beta_p * w_max
     vals["gearbox_speed_rad_s"] = np.where(flip_v[vi], w_max, beta_p * w_max)
-    # energies undefined beyond the saturation torque (no current gives it)
-    saturated = vals["m_peak_nm"] > ma["m_sat"][mi]
-    vals["e_mot_j"] = np.where(saturated, np.nan, vals["e_mot_j"])
-    vals["e_tot_j"] = np.where(saturated, np.nan, vals["e_tot_j"])
+    # energies undefined beyond the saturation torque (no current gives it; policy in electrical.losses)
+    vals["e_mot_j"] = undefined_beyond_saturation(vals["e_mot_j"], vals["m_peak_nm"], ma["m_sat"][mi])
+    vals["e_tot_j"] = undefined_beyond_saturation(vals["e_tot_j"], vals["m_peak_nm"], ma["m_sat"][mi])
     j_load = mom.a_rms_nm / mom.omega_dot_rms_rad_s2 if mom.omega_dot_rms_rad_s2 > 0 else np.nan
     vals["inertia_ratio"] = j_load / beta_p**2 / ma["J_m"][mi]
     vals["m_cont_at_rms_speed_nm"] = _continuous_at_rms_speed(used, mi, beta_p * mom.omega_rms_rad_s, messages)
