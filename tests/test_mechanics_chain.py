@@ -5,34 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mechanism_data import FOUR_BAR, G
 from servosize.errors import ModelError
 from servosize.mechanics.chain import ChainModel, solve_axis
 from servosize.mechanics.forward import simulate_forward
 from servosize.numerics import cycle_integral
 from servosize.spec import AxisSpec, BlockSpec, BlockTable, LoadTerm, MotionPoints, Segment
-
-G = 9.81
-FOUR_BAR = dict(
-    l_A=0.05,
-    l_B=0.15,
-    l_C=0.12,
-    l_D=0.16,
-    m_A=0.3,
-    m_B=0.5,
-    m_C=0.4,
-    J_A=2e-4,
-    J_B=1.2e-3,
-    J_C=8e-4,
-    r_A=0.02,
-    r_B=0.07,
-    r_C=0.06,
-    gamma_A=0.1,
-    gamma_B=0.05,
-    gamma_C=-0.1,
-    branch=1.0,
-    g=G,
-)
-
 
 # ---------------------------------------------------------------- gear - belt - screw, by hand
 GEAR = {"z_in": 20.0, "z_out": 80.0, "J_in": 1e-4, "J_out": 3e-3}

@@ -12,31 +12,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mechanism_data import FOUR_BAR, G
 from servosize.mechanics.blocks import build_block
 from servosize.mechanics.chain import solve_axis
 from servosize.spec import AxisSpec, BlockSpec, BlockTable, LoadTerm, Segment
 
-G = 9.81
-P = dict(
-    l_A=0.05,
-    l_B=0.15,
-    l_C=0.12,
-    l_D=0.16,
-    m_A=0.3,
-    m_B=0.5,
-    m_C=0.4,
-    J_A=2e-4,
-    J_B=1.2e-3,
-    J_C=8e-4,
-    r_A=0.02,
-    r_B=0.07,
-    r_C=0.06,
-    gamma_A=0.1,
-    gamma_B=0.05,
-    gamma_C=-0.1,
-    branch=1.0,
-    g=G,
-)
+P = FOUR_BAR
 AB = dict(P, m_C=0.0, J_C=0.0)  # members A and B only
 T_C = 0.25
 LOADS = (LoadTerm("constant", -1.5), LoadTerm("viscous", 0.2))  # C_C on the rocker [N m], [N m s/rad]

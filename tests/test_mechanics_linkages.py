@@ -14,13 +14,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mechanism_data import FOUR_BAR, G
 from servosize.mechanics.blocks import build_block
 from servosize.spec import BlockSpec
 
 H = 1e-30
 N_GRID = 256
 Q = np.arange(N_GRID) * (2 * np.pi / N_GRID)
-G = 9.81
 
 
 def cangle(x, y):
@@ -75,25 +75,6 @@ def check(block, out, tau, J, dV, out_mod=None):
     return ev
 
 
-FOUR_BAR = dict(
-    l_A=0.05,
-    l_B=0.15,
-    l_C=0.12,
-    l_D=0.16,
-    m_A=0.3,
-    m_B=0.5,
-    m_C=0.4,
-    J_A=2e-4,
-    J_B=1.2e-3,
-    J_C=8e-4,
-    r_A=0.02,
-    r_B=0.07,
-    r_C=0.06,
-    gamma_A=0.1,
-    gamma_B=0.05,
-    gamma_C=-0.1,
-    g=G,
-)
 
 
 @pytest.mark.parametrize("branch", [1.0, -1.0])
