@@ -320,3 +320,22 @@ def test_flipped_gearbox_torque_is_the_motor_torque_less_the_rotor_torque(result
     M = hand_torque(load, beta, m.J_m_kg_m2 + 1e-5 * 25.0, 0.9)
     into_gearbox = M - beta * m.J_m_kg_m2 * load.omega_dot_l
     assert result.values["gearbox_torque_nm"][p] == pytest.approx(np.max(np.abs(into_gearbox)), rel=1e-12)
+
+
+def test_an_unusable_catalog_mirror_does_not_block_the_generated_one():
+    # sec. 5.2.1: a listed mirror (Table 5.2 "(flip)" rows) replaces the generated one only when it
+    # can be used; a mirror row without eta is skipped, so the 1/3 variant must be generated instead.
+    from servosize.selection.sweep import gearbox_variants
+    from servosize.spec import GearboxSpec
+
+    rows = [
+        GearboxSpec("G3", 3.0, J_in_kg_m2=1.19e-5, eta=0.96),
+        GearboxSpec("G3 (flip)", 1 / 3, J_in_kg_m2=1.07e-4, eta=None, flipped=True),
+    ]
+    variants, skipped = gearbox_variants(rows, allow_flipped=True)
+    names = [v.name for v in variants]
+    assert names == ["G3", "G3 (flipped)"]
+    assert [s["gearbox"] for s in skipped] == ["G3 (flip)"]
+    flipped = variants[1]
+    assert flipped.beta == pytest.approx(1 / 3, rel=1e-15)
+    assert flipped.J_r_kg_m2 == pytest.approx(1.19e-5 * 9, rel=1e-12)  # J_in beta^2 (Table 5.2 footnote)

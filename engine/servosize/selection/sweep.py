@@ -130,7 +130,8 @@ def gearbox_variants(
     """Mounted variants of the catalog (flipped ones added, sec. 5.2.1) and the skipped rows."""
     variants: list[GearboxVariant] = []
     skipped: list[dict[str, str]] = []
-    flipped_ratios = [g.ratio for g in gearboxes if g.flipped]
+    # mirrors the catalog itself lists (Table 5.2), counted only when usable (J_in and eta given)
+    flipped_ratios = [g.ratio for g in gearboxes if g.flipped and g.J_in_kg_m2 is not None and g.eta is not None]
     for g in gearboxes:
         missing = [n for n, v in (("J_in", g.J_in_kg_m2), ("eta", g.eta)) if v is None]
         if missing:
