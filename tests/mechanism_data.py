@@ -28,3 +28,20 @@ FOUR_BAR: dict[str, float] = dict(
     branch=1.0,
     g=G,
 )
+
+CRANK_SLIDER: dict[str, float] = dict(
+    l_A=0.04,
+    l_B=0.13,
+    h=0.01,
+    m_A=0.25,
+    m_B=0.35,
+    m_C=0.6,
+    J_A=1e-4,
+    J_B=6e-4,
+    r_A=0.01,
+    r_B=0.05,
+    gamma_A=0.2,
+    gamma_B=-0.1,
+    branch=1.0,
+    g=G,
+)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mechanism_data import FOUR_BAR, G
+from mechanism_data import CRANK_SLIDER, FOUR_BAR
 from servosize.errors import ModelError
 from servosize.mechanics.chain import ChainModel, solve_axis
 from servosize.mechanics.forward import simulate_forward
@@ -124,22 +124,7 @@ def test_periodic_energy_balance_with_unit_efficiency():
 def test_inverse_then_forward_dynamics_reproduces_the_motion(model):
     # Inverse dynamics gives A(t); integrating eq. 2.40 (RK45) under that A from the same initial state must
     # return the motion: max error <= 1e-6 of the stroke over a cycle (gravity and losses included).
-    slider = dict(
-        l_A=0.04,
-        l_B=0.13,
-        h=0.01,
-        m_A=0.25,
-        m_B=0.35,
-        m_C=0.6,
-        J_A=1e-4,
-        J_B=6e-4,
-        r_A=0.01,
-        r_B=0.05,
-        gamma_A=0.2,
-        gamma_B=-0.1,
-        branch=1.0,
-        g=G,
-    )
+    slider = CRANK_SLIDER
     blocks = (
         BlockSpec(1, "gear", {"tau": 0.5, "J_in": 2e-4}, eta_dir=0.92, eta_inv=0.88),
         BlockSpec(2, "crank_slider", slider),

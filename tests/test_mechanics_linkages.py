@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mechanism_data import FOUR_BAR, G
+from mechanism_data import CRANK_SLIDER, FOUR_BAR, G
 from servosize.mechanics.blocks import build_block
 from servosize.spec import BlockSpec
 
@@ -115,22 +115,7 @@ def test_four_bar_against_freudenstein(branch):
 
 @pytest.mark.parametrize("branch", [1.0, -1.0])
 def test_crank_slider_against_rod_length(branch):
-    p = dict(
-        l_A=0.04,
-        l_B=0.13,
-        h=0.015,
-        m_A=0.25,
-        m_B=0.35,
-        m_C=0.6,
-        J_A=1e-4,
-        J_B=6e-4,
-        r_A=0.01,
-        r_B=0.05,
-        gamma_A=0.2,
-        gamma_B=-0.1,
-        branch=branch,
-        g=G,
-    )
+    p = dict(CRANK_SLIDER, h=0.015, branch=branch)
     a, b, h = p["l_A"], p["l_B"], p["h"]
 
     def geometry(phi1):

@@ -5,26 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mechanism_data import CRANK_SLIDER
 from servosize.errors import ModelError
 from servosize.mechanics.blocks import build_block
 from servosize.spec import BlockSpec, BlockTable
 
-SLIDER = dict(
-    l_A=0.04,
-    l_B=0.13,
-    h=0.01,
-    m_A=0.25,
-    m_B=0.35,
-    m_C=0.6,
-    J_A=1e-4,
-    J_B=6e-4,
-    r_A=0.01,
-    r_B=0.05,
-    gamma_A=0.2,
-    gamma_B=-0.1,
-    branch=1.0,
-    g=9.81,
-)
+SLIDER = CRANK_SLIDER
 W1, W2, ALPHA3 = 20.0, 5.0, 50.0
 
 

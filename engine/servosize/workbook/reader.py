@@ -33,18 +33,7 @@ from servosize.workbook.validate import Collector
 __all__ = ["ACCEPTED_SUFFIXES", "KNOWN_SHEETS", "read_workbook"]
 
 ACCEPTED_SUFFIXES = (".xlsx", ".xlsm", ".xltx", ".xltm")
-KNOWN_SHEETS = (
-    "Project",
-    "Axes",
-    "Motion",
-    "MotionPoints",
-    "Load",
-    "LoadPoints",
-    "Transmission",
-    "Motors",
-    "Gearboxes",
-    "Inverters",
-)
+KNOWN_SHEETS = schema.KNOWN_SHEETS
 IGNORED_SHEETS = ("README", "Instructions")  # the template's own sheets: silently ignored
 DURATION_RTOL = 1e-6  # durations must add up to the cycle time within this relative tolerance
 

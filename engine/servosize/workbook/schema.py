@@ -15,6 +15,19 @@ from dataclasses import dataclass
 from servosize import spec
 from servosize.units import DIMENSIONS, MAX_UNIT_CHARS, UnitProblem, check_unit_text, factor_to_si, ureg
 
+# The sheets of the intake contract, in the template's order (shared/spec/intake-workbook.md).
+KNOWN_SHEETS = (
+    "Project",
+    "Axes",
+    "Motion",
+    "MotionPoints",
+    "Load",
+    "LoadPoints",
+    "Transmission",
+    "Motors",
+    "Gearboxes",
+    "Inverters",
+)
 # --------------------------------------------------------------------------- dimensions
 # Dimension keys used here; values are pint dimensionality strings (see servosize.units).
 ANGLE = "angle"

@@ -31,6 +31,7 @@ from openpyxl.worksheet.worksheet import Worksheet
 
 from servosize import spec
 from servosize.atomic import atomic_write_bytes
+from servosize.workbook import schema
 
 __all__ = ["TEMPLATE_CONTENT", "IntakeContent", "intake_bytes", "write_intake", "write_template"]
 
@@ -173,18 +174,7 @@ HEADERS: dict[str, list[tuple[str, str]]] = {
         ("k_i2 [W/A^2]", "Loss coefficient k_i2."),
     ],
 }
-SHEET_ORDER = (
-    "Project",
-    "Axes",
-    "Motion",
-    "MotionPoints",
-    "Load",
-    "LoadPoints",
-    "Transmission",
-    "Motors",
-    "Gearboxes",
-    "Inverters",
-)
+SHEET_ORDER = schema.KNOWN_SHEETS
 
 # Dropdowns per sheet: column header -> list of words.
 _DROPDOWNS: dict[str, dict[str, tuple[str, ...]]] = {
