@@ -268,6 +268,18 @@ def plan(books: list[Path], ledger: Ledger, env: Environment, out_dir: Path, for
     return to_size, kept, clashes
 
 
+def size_planned(to_size: list[Path], kept: int, out_dir: Path, ledger: Ledger, env: Environment,
+                 options: BatchOptions, sizer: Sizer, reporter, stop: threading.Event, backend) -> dict:
+    """Size the planned workbooks with progress shown; the staging folder is always removed after."""
+    reporter.begin(len(to_size), kept)
+    sizing = Sizing(out_dir, ledger, env, options, sizer, reporter, stop, backend)
+    try:
+        return sizing.run(to_size)
+    finally:
+        reporter.end()
+        files.drop_staging_root(out_dir)
+
+
 def make_backend(options: BatchOptions):
     """None for the local pool, else a connected ``DaskBackend`` (raises ``SchedulerUnavailable``)."""
     if options.scheduler is None:
@@ -329,13 +341,9 @@ def run_batch(intake_dir: Path, out_dir: Path, options: BatchOptions | None = No
                 env = Environment()
                 to_size, kept, clashes = plan(books, ledger, env, out_dir, options.force)
                 plan_s = time.perf_counter() - t0
-                reporter.begin(len(to_size), len(kept))
-                sizing = Sizing(out_dir, ledger, env, options, sizer, reporter, stop, backend)
-                try:
-                    new_rows = sizing.run(to_size)
-                finally:
-                    reporter.end()
-                    files.drop_staging_root(out_dir)
+                new_rows = size_planned(
+                    to_size, len(kept), out_dir, ledger, env, options, sizer, reporter, stop, backend
+                )
         finally:
             if backend is not None:
                 backend.close()

@@ -23,7 +23,7 @@ from servosize.batch.isolation import Sizer
 from servosize.batch.ledger import Entry, Ledger, utc_now
 from servosize.batch.lock import BatchLock
 from servosize.batch.progress import QuietReporter, Reporter
-from servosize.batch.runner import BatchOptions, Environment, Sizing, default_sizer, make_backend, plan
+from servosize.batch.runner import BatchOptions, Environment, default_sizer, make_backend, plan, size_planned
 from servosize.batch.summary import RunRow, write_summary
 
 
@@ -157,13 +157,9 @@ def watch(intake_dir: Path, out_dir: Path, options: BatchOptions | None = None, 
                     force = False
                     stats.cycles += 1
                     if to_size:
-                        reporter.begin(len(to_size), len(kept))
-                        sizing = Sizing(out_dir, ledger, env, options, sizer, reporter, stop, backend)
-                        try:
-                            new_rows = sizing.run(to_size)
-                        finally:
-                            reporter.end()
-                            files.drop_staging_root(out_dir)
+                        new_rows = size_planned(
+                            to_size, len(kept), out_dir, ledger, env, options, sizer, reporter, stop, backend
+                        )
                         stats.sized += len(new_rows)
                         settled = {n for n, r in new_rows.items() if (e := ledger.get(n)) is not None and e.settled}
                         verified.remember(to_check, settled, ledger, out_dir)
