@@ -24,6 +24,22 @@ the results): 0.1-0.15 s of CPU of a 1.5 s run, bench/RESULTS.md. With (200000, 
 cycles are still collected, in gen 0 every 200 000 net allocations; the peak RSS of the
 examples changed by less than 3 MB. Library use, the batch service and the tests keep the
 defaults.
+
+``freeze_for_exit``: when that process has done its work (the files written and closed, the
+console lines printed), the console-script entry point ``servosize.cli.main`` moves every
+object the collector tracks into its permanent generation (``gc.freeze``) before the
+interpreter shuts down. The shutdown's full collections (CPython runs one right after the
+``atexit`` handlers, before it clears the modules) then skip the ~100 000 objects
+of the imported libraries, Pyomo's models and the results, which they would only walk to
+find nothing to free: 0.15-0.3 s of CPU at the end of every ``servosize run`` (measured with
+``/usr/bin/time`` against ``time.process_time`` at the end of ``main``, bench/RESULTS.md).
+Everything else of a normal exit is unchanged: the ``atexit`` handlers (Pyomo's temporary
+files, logging, ``weakref.finalize``) run, the modules are cleared, every object freed by
+reference counting is freed and the exit code is the command's. Only objects in reference
+cycles that are still alive at the very end are left to the operating system; every output
+file is closed (``with`` blocks, ``atomic``) before that point. It applies only after
+``gc_for_one_run`` (the ``run`` command) in the process's entry point, never to a library
+caller, an in-process ``CliRunner`` test or the batch service.
 """
 
 from __future__ import annotations
@@ -32,11 +48,13 @@ import gc
 import os
 import sys
 
-__all__ = ["ONE_RUN_GC_THRESHOLD", "gc_for_one_run", "quiet_pyomo_scipy_hook"]
+__all__ = ["ONE_RUN_GC_THRESHOLD", "freeze_for_exit", "gc_for_one_run", "quiet_pyomo_scipy_hook"]
 
 ONE_RUN_GC_THRESHOLD = (200_000, 30, 30)
 
 ENV_KEEP_HOOK = "SERVOSIZE_PYOMO_SCIPY_HOOK"
+
+_one_run = False  # set by gc_for_one_run: this process sizes one workbook, then exits
 
 
 def quiet_pyomo_scipy_hook() -> bool:
@@ -77,4 +95,23 @@ def quiet_pyomo_scipy_hook() -> bool:
 
 def gc_for_one_run() -> None:
     """Set the garbage collector's thresholds of a one-workbook process (see the module doc)."""
+    global _one_run
     gc.set_threshold(*ONE_RUN_GC_THRESHOLD)
+    _one_run = True
+
+
+def freeze_for_exit() -> bool:
+    """Before the interpreter of a one-workbook process shuts down: ``gc.freeze()`` (module doc).
+
+    Call it only where the process ends next (``servosize.cli.main`` after the command).
+
+    Returns
+    -------
+    bool
+        True when the objects were frozen; False (nothing done) unless ``gc_for_one_run``
+        ran in this process.
+    """
+    if not _one_run:
+        return False
+    gc.freeze()
+    return True

@@ -31,5 +31,15 @@ def version() -> None:
 
 
 def main() -> None:
-    """Console-script entry point."""
-    app()
+    """Console-script entry point.
+
+    After a ``servosize run`` (one workbook, then exit) the process's objects are frozen for
+    the interpreter's shutdown (``import_policy.freeze_for_exit``, issue 16): its final
+    garbage collections then skip them. The command, its output and exit code are unchanged.
+    """
+    try:
+        app()
+    finally:
+        from servosize.import_policy import freeze_for_exit
+
+        freeze_for_exit()
