@@ -1,12 +1,14 @@
 """Benchmark of the selection routes: exact sweep, discrete method (Pyomo/Ipopt), scipy side by side.
 
-Run: ``.venv/bin/python bench/bench_selection.py [--no-append]``. Prints the figures and appends
-them to ``bench/RESULTS.md`` (section "Selection").
+Run: ``.venv/bin/python bench/bench_selection.py [--no-append] [--discrete-only]``. Prints the figures
+and adds them to ``bench/RESULTS.md`` (section "Selection", above the ``make bench`` generated section).
 
 - sweep: 200 motors x 100 gearboxes x 2000 samples (target <= 2 s), without and with the
   flipped variants (sec. 5.2.1, then 200 x 200 mounted gearboxes);
 - discrete: the 17 motors of thesis Table 4.2 (with a made-up winding resistance and an
-  inverter so that every objective runs), all objectives, solver time included (issue 16 target <= 0.3 s);
+  inverter so that every objective runs), all objectives, solver time included (issue 16 target <= 0.3 s),
+  both routes (``fast``, the default, and ``ipopt``), median of 5, wall and CPU; ``--discrete-only``
+  runs this part alone;
 - the same discrete problems with ``scipy.optimize.minimize_scalar`` (bounded Brent from the same
   coarse-grid bracket), time ratio and agreement.
 """
@@ -159,51 +161,87 @@ def scipy_discrete(load: GearboxLoad, motors: list[MotorModel], entries) -> tupl
     return time.perf_counter() - t0, out
 
 
-def bench_discrete() -> list[str]:
+def _median_runs(fn, runs: int = 5) -> tuple[float, float, object]:
+    """Median wall and CPU time (``time.process_time``) of ``runs`` calls, and the last result."""
+    wall, cpu, out = [], [], None
+    for _ in range(runs):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return float(np.median(wall)), float(np.median(cpu)), out
+
+
+DISCRETE_KEYS = {
+    "rms_torque": ("beta_rms", "m_rms_nm"),
+    "motor_energy": ("beta_e_mot", "e_mot_j"),
+    "motor_energy_linear": ("beta_e_mot_linear", "e_mot_linear_j"),
+    "total_energy": ("beta_e_tot", "e_tot_j"),
+    "peak_torque": ("beta_peak", "m_peak_nm"),
+}
+
+
+def _agreement(ours, theirs) -> list[str]:
+    """max |d beta| / beta and the signed objective difference of two lists of entries, per objective."""
+    out = []
+    for objective, (kb, kv) in DISCRETE_KEYS.items():
+        pairs = [(a, b) for a, b in zip(ours, theirs, strict=True) if getattr(a, kb) is not None]
+        if not pairs:
+            continue
+        db = max(abs(getattr(a, kb) - getattr(b, kb)) / getattr(b, kb) for a, b in pairs)
+        dv = [(getattr(a, kv) - getattr(b, kv)) / abs(getattr(b, kv)) for a, b in pairs]
+        out.append(f"{objective} {len(pairs)}: |d beta|/beta <= {db:.1e}, d f/|f| {min(dv):+.1e}..{max(dv):+.1e}")
+    return out
+
+
+def bench_discrete(runs: int = 5) -> list[str]:
     load = case_load(2000)
     motors = thesis_motors()
     backend = get_solver()
-    discrete_selection(load, motors[:1], Settings(), solver=backend)  # import/JIT warm-up
-    t_ipopt, entries = best_of(lambda: discrete_selection(load, motors, Settings(), solver=backend), 3)
-    cpu = []
-    for _ in range(3):  # CPU time: on a shared machine the wall time measures the neighbours too
-        c0 = time.process_time()
-        discrete_selection(load, motors, Settings(), solver=backend)
-        cpu.append(time.process_time() - c0)
-    t_sep, _ = best_of(lambda: discrete_selection(load, motors, Settings(), solver=backend, joint=False), 1)
-    solves: dict[str, list[float]] = {}
-    setup = 0.0
-    for e in entries:
-        for s in e.solver:
-            # a joint solve is recorded on each of its motors: count its time once
-            solves.setdefault(s.objective, []).append(s.report.seconds / s.motors)
-            setup = max(setup, s.setup_seconds or 0.0)
-    t_scipy, sp = scipy_discrete(load, motors, entries)
-    keys = {"rms_torque": ("beta_rms", "m_rms_nm"), "motor_energy": ("beta_e_mot", "e_mot_j"),
-            "motor_energy_linear": ("beta_e_mot_linear", "e_mot_linear_j"), "total_energy": ("beta_e_tot", "e_tot_j"),
-            "peak_torque": ("beta_peak", "m_peak_nm")}  # fmt: skip
+    timings = {}
+    for route in ("fast", "ipopt"):
+        discrete_selection(load, motors[:1], Settings(), solver=backend, method=route)  # import/JIT warm-up
+        timings[route] = _median_runs(
+            lambda route=route: discrete_selection(load, motors, Settings(), solver=backend, method=route), runs
+        )
+    t_sep, _ = best_of(
+        lambda: discrete_selection(load, motors, Settings(), solver=backend, joint=False, method="ipopt"), 1
+    )
+    lines = []
+    for route, (wall, cpu, entries) in timings.items():
+        solves: dict[str, float] = {}
+        setup = 0.0
+        for e in entries:
+            for s in e.solver:
+                # a joint solve is recorded on each of its motors: count its time once
+                solves[s.objective] = solves.get(s.objective, 0.0) + s.report.seconds / s.motors
+                setup = max(setup, s.setup_seconds or 0.0)
+        per = ", ".join(f"{k} {v:.4f} s" for k, v in solves.items())
+        extra = f"; energy template set-up (once per load) {setup:.3f} s" if route == "ipopt" else ""
+        lines.append(
+            f"- discrete, route {route}, 17 motors x (rms, linear energy, motor energy, total energy, peak), 2000 "
+            f"samples: median of {runs} {wall:.3f} s wall, {cpu:.3f} s CPU (target <= 0.3 s)"
+            + (f"; Ipopt per motor solved separately {t_sep:.3f} s" if route == "ipopt" else "")
+        )
+        lines.append(f"  - solver seconds by objective ({per}){extra}")
+    fast_entries, ipopt_entries = timings["fast"][2], timings["ipopt"][2]
+    lines.append("  - fast against ipopt (as shipped): " + "; ".join(_agreement(fast_entries, ipopt_entries)))
+    t_scipy, sp = scipy_discrete(load, motors, fast_entries)
     agree = []
-    for objective, (kb, kv) in keys.items():
-        ours = [(getattr(e, kb), getattr(e, kv)) for e in entries if getattr(e, kb) is not None]
+    for objective, (kb, kv) in DISCRETE_KEYS.items():
+        ours = [(getattr(e, kb), getattr(e, kv)) for e in fast_entries if getattr(e, kb) is not None]
         theirs = sp[objective]
         db = max(abs(a[0] - b[0]) / b[0] for a, b in zip(ours, theirs, strict=True))
         dv = max((a[1] - b[1]) / abs(b[1]) for a, b in zip(ours, theirs, strict=True))
         agree.append(
-            f"{objective} {len(ours)} motors: max |d beta|/beta {db:.1e}, max (f_ipopt - f_scipy)/|f| {dv:+.1e}"
+            f"{objective} {len(ours)} motors: max |d beta|/beta {db:.1e}, max (f_fast - f_scipy)/|f| {dv:+.1e}"
         )
-    n_solves = sum(len(v) for v in solves.values())
-    per = ", ".join(f"{k} {sum(v):.3f} s" for k, v in solves.items())
-    return [
-        f"- discrete, 17 motors x (rms, linear energy, motor energy, total energy, peak), 2000 samples, route "
-        f"{backend.route}: {t_ipopt:.3f} s per run, CPU {min(cpu):.3f} s (target <= 0.3 s; joint small models); "
-        f"per motor solved separately: {t_sep:.3f} s",
-        f"  - solver time by objective, {n_solves} records ({per}); energy template set-up "
-        "(NL write + import + CasADi build, "
-        f"once per load): {setup:.3f} s",
+    lines += [
         f"- same problems with scipy minimize_scalar (bounded, same bracket): {t_scipy:.3f} s; "
-        f"time ratio Ipopt/scipy {t_ipopt / t_scipy:.1f}",
+        f"time ratio scipy/fast {t_scipy / timings['fast'][0]:.1f}, ipopt/scipy {timings['ipopt'][0] / t_scipy:.1f}",
         *(f"  - {a}" for a in agree),
     ]
+    return lines
 
 
 def bench_joint() -> list[str]:
@@ -227,7 +265,7 @@ def bench_joint() -> list[str]:
 
     pd.solve_batched = capture
     try:
-        entries = discrete_selection(load, motors, Settings(), solver=backend)
+        entries = discrete_selection(load, motors, Settings(), solver=backend, method="ipopt")
     finally:
         pd.solve_batched = original
     rms, lin = captured["moment_model"][:2]
@@ -290,11 +328,27 @@ def bench_overhead() -> list[str]:
     ]
 
 
+def append_above_generated(text: str) -> None:
+    """Add a section to bench/RESULTS.md above the ``make bench`` generated one (or at the end)."""
+    path = ROOT / "bench" / "RESULTS.md"
+    marker = "<!-- make bench: begin"
+    current = path.read_text(encoding="utf-8")
+    at = current.find(marker)
+    if at < 0:
+        path.write_text(current.rstrip("\n") + "\n\n" + text + "\n", encoding="utf-8")
+    else:
+        path.write_text(current[:at].rstrip("\n") + "\n\n" + text + "\n\n" + current[at:], encoding="utf-8")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--no-append", action="store_true")
+    parser.add_argument("--discrete-only", action="store_true", help="the discrete method only (both routes)")
     args = parser.parse_args()
-    lines = [*bench_sweep(), *bench_overhead(), *bench_discrete(), *bench_joint()]
+    if args.discrete_only:
+        lines = bench_discrete()
+    else:
+        lines = [*bench_sweep(), *bench_overhead(), *bench_discrete(), *bench_joint()]
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     load_avg = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     head = (
@@ -306,8 +360,7 @@ def main() -> None:
     text = "\n".join([head, *lines])
     print(text)
     if not args.no_append:
-        with (ROOT / "bench" / "RESULTS.md").open("a") as fh:
-            fh.write("\n\n" + text + "\n")
+        append_above_generated(text)
 
 
 if __name__ == "__main__":

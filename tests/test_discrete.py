@@ -124,12 +124,14 @@ def brute_force(f, lo: float, hi: float) -> tuple[float, float]:
 
 
 # --------------------------------------------------------------------------- case study
-@pytest.fixture(scope="module")
-def case_entries():
+# both routes of the 1-D problems (dm.DISCRETE_SOLVERS): every physics check below holds for each
+@pytest.fixture(scope="module", params=["fast", "ipopt"])
+def case_entries(request):
     from conftest import inertia_cycloidal_load
 
     load = case_load(inertia_cycloidal_load)
-    return load, {e.motor: e for e in discrete_selection(load, thesis_motors(), Settings())}
+    entries = discrete_selection(load, thesis_motors(), Settings(), method=request.param)
+    return load, {e.motor: e for e in entries}
 
 
 def test_case_load_moments(case_entries):
@@ -163,7 +165,9 @@ def test_case_study_table_4_3_rms(case_entries, name):
     # the energies need R, which the thesis does not give: null, with the reason
     assert e.e_mot_j is None and e.e_tot_j is None
     assert any("R_pp" in m for m in e.messages)
-    assert [s.report.termination for s in e.solver if s.objective == "rms_torque"] == ["Solve_Succeeded"]
+    rms = [s.report for s in e.solver if s.objective == "rms_torque"]
+    assert len(rms) == 1 and rms[0].ok
+    assert rms[0].termination == "Solve_Succeeded" or rms[0].route == "fast"
 
 
 NU_TABLE = 8.21065e4
@@ -246,13 +250,13 @@ def test_peak_torque_pure_inertia_by_hand(case_entries):
 
 
 # --------------------------------------------------------------------------- energies
-@pytest.fixture(scope="module")
-def energy_case():
+@pytest.fixture(scope="module", params=["fast", "ipopt"])
+def energy_case(request):
     from conftest import inertia_cycloidal_load
 
     load = energy_load(inertia_cycloidal_load)
     motors = energy_motors()
-    return load, motors, discrete_selection(load, motors, Settings())
+    return load, motors, discrete_selection(load, motors, Settings(), method=request.param)
 
 
 OBJECTIVES = [
@@ -266,7 +270,7 @@ OBJECTIVES = [
 
 @pytest.mark.parametrize(("objective", "key_beta", "key_value"), OBJECTIVES)
 def test_ipopt_optimum_matches_brute_force(energy_case, objective, key_beta, key_value):
-    """Each Pyomo/Ipopt optimum against a brute-force 1-D scan of the same objective: 1e-4 relative."""
+    """Each optimum (Pyomo/Ipopt and the fast route) against a brute-force 1-D scan of the objective: 1e-4 relative."""
     load, motors, entries = energy_case
     checked = 0
     for m, e in zip(motors, entries, strict=True):
@@ -370,7 +374,7 @@ def test_skipped_analyses_are_honoured(make_inertia_load):
 def test_solver_failure_is_reported_per_motor(make_inertia_load):
     load = energy_load(make_inertia_load)
     motors = energy_motors()[7:10]
-    entries = discrete_selection(load, motors, Settings(), solver_options={"max_iter": 1})
+    entries = discrete_selection(load, motors, Settings(), solver_options={"max_iter": 1}, method="ipopt")
     for e in entries:
         j = discrete_json(e)
         assert j["beta_rms"] is None and j["beta_e_mot"] is None and j["beta_peak"] is None
@@ -527,7 +531,29 @@ def test_peak_refinement_from_a_minimal_sample_set_reaches_the_same_optimum(monk
     A = 2e-3 * omega_dot + np.where(rise, 0.0, 30.0)
     load = GearboxLoad(t, t_c, np.cumsum(omega) * t_c / N, omega, omega_dot, A)
     motors = energy_motors()
-    default = discrete_selection(load, motors, Settings())
+    default = discrete_selection(load, motors, Settings(), method="ipopt")
+    fast = discrete_selection(load, motors, Settings(), method="fast")
+    kinks = 0
+    for m, e, f in zip(motors, default, fast, strict=True):
+        # the fast route's bisection over every sample reaches the same kink (issue 16: beta to 1e-8);
+        # the optimum is a kink, so the value is first order in beta: Ipopt's epigraph stops up to
+        # 5e-9 away and the fast route's peak is never higher
+        assert f.beta_peak == pytest.approx(e.beta_peak, rel=1e-8)
+        assert f.m_peak_nm <= e.m_peak_nm * (1 + 1e-15)
+        assert f.m_peak_nm == pytest.approx(e.m_peak_nm, rel=1e-8)
+        # and it is the exact crossing |b c_i + a_i / b| = |b c_j + a_j / b| of the two largest samples
+        parts = dm.torque_parts(load, m.J_m_kg_m2, 0.0, 1.0, m.b_m)
+        M, c, a = parts.at(f.beta_peak), parts.c, parts.a
+        i = int(np.argmax(np.abs(M)))
+        slope = np.sign(M) * (c - a / f.beta_peak**2)  # d|M_k|/d beta
+        other = np.flatnonzero((np.abs(M) >= np.abs(M[i]) * (1 - 1e-12)) & (np.sign(slope) != np.sign(slope[i])))
+        if other.size:  # a kink of two samples, one rising, one falling
+            j = int(other[0])
+            sigma = np.sign(M[i]) * np.sign(M[j])
+            crossing = np.sqrt(-(a[i] - sigma * a[j]) / (c[i] - sigma * c[j]))
+            assert f.beta_peak == pytest.approx(crossing, rel=1e-13)
+            kinks += 1
+    assert kinks >= len(motors) // 2  # the load was built for kink optima
     monkeypatch.setattr(dm, "_PEAK_WINDOW", 0)
     monkeypatch.setattr(dm, "_PEAK_NEIGHBOURS", 0)
     rounds = []
@@ -539,7 +565,7 @@ def test_peak_refinement_from_a_minimal_sample_set_reaches_the_same_optimum(monk
         return solve(build, problems, *args)
 
     monkeypatch.setattr(dm.pd, "solve_batched", counted)
-    narrow = discrete_selection(load, motors, Settings())
+    narrow = discrete_selection(load, motors, Settings(), method="ipopt")
     assert len(rounds) >= 2  # the refinement did run
     for m, e, n in zip(motors, default, narrow, strict=True):
         assert n.beta_peak == pytest.approx(e.beta_peak, rel=1e-9)

@@ -37,9 +37,10 @@ The energies are signed cycle integrals (regenerated energy is credited, eqs. 4.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -49,6 +50,7 @@ from servosize.mechanics.gearbox_load import GearboxLoad
 from servosize.numerics import cycle_integral, cycle_rms
 from servosize.quantities import OBJECTIVE_BETA_KEY, OBJECTIVE_KEY
 from servosize.results import DiscreteSolve, SolverReport
+from servosize.selection import discrete_fast as fast
 from servosize.selection import pyomo_discrete as pd
 from servosize.selection.closed_forms import (
     CURVE_OBJECTIVES,
@@ -70,10 +72,13 @@ from servosize.spec import Settings
 
 __all__ = [  # the closed forms are re-exported: ``from servosize.selection.discrete import ...`` keeps working
     "CURVE_OBJECTIVES",
+    "DEFAULT_DISCRETE_SOLVER",
+    "DISCRETE_SOLVERS",
     "WIDE_RANGE",
     "CurrentModel",
     "CurveObjective",
     "DiscreteEntry",
+    "DiscreteSolver",
     "RmsMoments",
     "admissible_range",
     "current_model",
@@ -85,6 +90,17 @@ __all__ = [  # the closed forms are re-exported: ``from servosize.selection.disc
     "quartic_root",
     "rms_moments",
 ]
+
+DiscreteSolver = Literal["fast", "ipopt"]
+DISCRETE_SOLVERS: tuple[DiscreteSolver, ...] = get_args(DiscreteSolver)
+DEFAULT_DISCRETE_SOLVER: DiscreteSolver = "fast"
+"""How the 1-D problems are solved (docs/results.md, "Discrete solver"): ``"fast"``, the numpy
+route of ``selection.discrete_fast`` (the same problems, all motors at once, exact
+derivatives; tested equal to Ipopt's optima to 1e-8 in beta on every example and objective),
+or ``"ipopt"``, the Pyomo formulations of ``selection.pyomo_discrete`` solved by Ipopt.
+``"fast"`` is the default because issue 16 asks for the cheapest route that gives the same
+optimum to 1e-8 and the Ipopt route's per-load model set-up alone (NL write and CasADi
+expansion of the per-sample energy model, ~0.4 s) exceeds the method's 0.3 s budget."""
 
 WIDE_RANGE = 100.0
 """Half-width, as a factor around beta*_Mrms, of the search range of an infeasible motor."""
@@ -352,6 +368,7 @@ def discrete_selection(
     solver: SolverBackend | None = None,
     solver_options: dict[str, Any] | None = None,
     joint: bool = True,
+    method: str | None = None,
 ) -> list[DiscreteEntry]:
     """The discrete method of sec. 4.3 for every catalog motor (ideal gearbox).
 
@@ -374,29 +391,93 @@ def discrete_selection(
         per motor with the motor data pinned (``SolverBackend.prepare``), because on the
         NL-file route the set-up (write, import, CasADi expansion) of a 2000-sample model
         costs 10-50 times its solve (bench/RESULTS.md).
+    method : {"fast", "ipopt"}, optional
+        How the 1-D problems are solved (``DISCRETE_SOLVERS``); default the settings'
+        ``discrete_solver`` when it has one, else ``DEFAULT_DISCRETE_SOLVER``. ``"fast"``
+        solves the same problems as the Pyomo formulations with ``selection.discrete_fast``
+        and falls back to Ipopt for any problem it does not certify (``solver_options`` and
+        ``joint`` apply to the Ipopt solves only).
 
     Returns
     -------
     list of DiscreteEntry
         One per motor, in catalog order.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``method``.
     """
+    route = method or getattr(settings, "discrete_solver", None) or DEFAULT_DISCRETE_SOLVER
+    if route not in DISCRETE_SOLVERS:
+        raise ValueError(f"unknown discrete solver {route!r}; expected one of {', '.join(DISCRETE_SOLVERS)}")
+    use_fast = route == "fast"
     backend = solver or get_solver()
     cases = [_Case(motor=m, index=i) for i, m in enumerate(motors)]
     for case in cases:
         _prepare(case, load, settings)
     active = [c for c in cases if c.mom is not None]
-    _solve_rms(active, load, backend, solver_options, joint)
-    _solve_linear_energy(active, load, backend, solver_options, joint)
+    _solve_rms(active, load, backend, solver_options, joint, use_fast)
+    _solve_linear_energy(active, load, backend, solver_options, joint, use_fast)
     cache: dict[str, Any] = {}
-    _solve_current_energy(active, load, backend, solver_options, False, cache)
-    _solve_current_energy(active, load, backend, solver_options, True, cache)
-    _solve_peak(active, load, backend, solver_options, joint)
+    _solve_current_energy(active, load, backend, solver_options, False, cache, use_fast)
+    _solve_current_energy(active, load, backend, solver_options, True, cache, use_fast)
+    _solve_peak(active, load, backend, solver_options, joint, use_fast)
     for c in active:
         _drop_bound_optima(c)
     return [_entry(c) for c in cases]
 
 
-def _solve_rms(cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend, options: Any, joint: bool) -> None:
+def _fast_report(result: fast.FastResult, seconds: float) -> SolverReport:
+    """The report of one batched solve of the ``"fast"`` route (``selection.discrete_fast``)."""
+    from servosize import __version__
+
+    return SolverReport(
+        name="servosize-1d",
+        version=__version__,
+        route="fast",
+        termination=f"{result.termination} ({result.iterations} iterations, {result.on_bound} on a bound)",
+        seconds=seconds,
+        ok=True,
+        objective=float(np.sum(result.objective[result.ok])) if result.ok.any() else None,
+    )
+
+
+def _moment_optima(
+    cases: Sequence[_Case],
+    problems: Sequence[pd.MomentProblem],
+    closed: Sequence[float],
+    objective: str,
+    backend: SolverBackend,
+    options: dict[str, Any],
+    joint: bool,
+    use_fast: bool,
+) -> list[float | None]:
+    """Optima of moment problems: ``discrete_fast.minimise_moments`` started at the closed forms, or Ipopt.
+
+    Problems the fast route does not certify (not strictly convex) go to Ipopt.
+    """
+    if not use_fast or not problems:
+        return _batched(cases, pd.moment_model, problems, objective, backend, options, joint)
+    begin = time.perf_counter()
+    arr = {k: np.array([getattr(p, k) for p in problems], dtype=float) for k in ("w", "q", "s", "u", "lo", "hi")}
+    res = fast.minimise_moments(**arr, start=np.asarray(closed, dtype=float))
+    ok = [i for i in range(len(problems)) if res.ok[i]]
+    if ok:
+        _attach([cases[i] for i in ok], _fast_report(res, time.perf_counter() - begin), objective)
+    out: list[float | None] = [float(res.beta[i]) if res.ok[i] else None for i in range(len(problems))]
+    rest = [i for i in range(len(problems)) if not res.ok[i]]
+    if rest:
+        betas = _batched([cases[i] for i in rest], pd.moment_model, [problems[i] for i in rest], objective, backend,
+                         options, joint)  # fmt: skip
+        for i, beta in zip(rest, betas, strict=True):
+            out[i] = beta
+    return out
+
+
+def _solve_rms(
+    cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend, options: Any, joint: bool, use_fast: bool
+) -> None:
     todo = [c for c in cases if np.isfinite(c.mom.beta_star)]
     for c in cases:
         if np.isfinite(c.mom.beta_star):
@@ -420,7 +501,8 @@ def _solve_rms(cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend
         pd.MomentProblem(c.mom.c2, 0.0, 2.0 * c.mom.ca, c.mom.a2, c.lo, c.hi, 0.5 * (c.lo + c.hi)) for c in todo
     ]
     small = {**_SMALL_OPTIONS, **(options or {})}
-    betas = _batched(todo, pd.moment_model, problems, "rms_torque", backend, small, joint)
+    closed = [c.mom.beta_star for c in todo]  # eq. 4.13: the exact start of the fast route
+    betas = _moment_optima(todo, problems, closed, "rms_torque", backend, small, joint, use_fast)
     for c, beta in zip(todo, betas, strict=True):
         if beta is None:
             continue
@@ -432,7 +514,7 @@ def _solve_rms(cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend
 
 
 def _solve_linear_energy(
-    cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend, options: Any, joint: bool
+    cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend, options: Any, joint: bool, use_fast: bool
 ) -> None:
     todo, problems, closed = [], [], []
     for c in cases:
@@ -449,7 +531,8 @@ def _solve_linear_energy(
         closed.append(root)
     small = {**_SMALL_OPTIONS, **(options or {})}
     cases_lin = [t[0] for t in todo]
-    betas = _batched(cases_lin, pd.moment_model, problems, "motor_energy_linear", backend, small, joint)
+    starts = [r if np.isfinite(r) else p.start for r, p in zip(closed, problems, strict=True)]  # eq. 4.29
+    betas = _moment_optima(cases_lin, problems, starts, "motor_energy_linear", backend, small, joint, use_fast)
     for (c, cm), beta, root in zip(todo, betas, closed, strict=True):
         if beta is None:
             continue
@@ -461,13 +544,25 @@ def _solve_linear_energy(
 
 
 def _solve_current_energy(
-    cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend, options: Any, with_inverter: bool, cache: dict
+    cases: Sequence[_Case],
+    load: GearboxLoad,
+    backend: SolverBackend,
+    options: Any,
+    with_inverter: bool,
+    cache: dict,
+    use_fast: bool = False,
 ) -> None:
-    """Quadratic-model energies (secs. 4.3.2-4.3.3): one parametrised model for all motors."""
+    """Quadratic-model energies (secs. 4.3.2-4.3.3): one parametrised model for all motors.
+
+    The route ``"fast"`` solves the same per-sample problems (``EnergyTemplate``'s objective,
+    bounds and start) for all motors at once (``discrete_fast.minimise_energy``); a problem
+    it does not certify goes to the prepared Ipopt model.
+    """
     objective = "total_energy" if with_inverter else "motor_energy"
     key_b, key_e = ("beta_e_tot", "e_tot_j") if with_inverter else ("beta_e_mot", "e_mot_j")
     t_c = load.cycle_time_s
     w, A = load.omega_l, load.A
+    todo: list[tuple[_Case, Any, dict[str, float], float, tuple[float, float]]] = []
     for c in cases:
         cm, reason = current_model(c.motor, "quadratic", with_inverter)
         if cm is None:
@@ -488,18 +583,7 @@ def _solve_current_energy(
         lo, hi = interval
         if (lo, hi) != (c.lo, c.hi):
             c.messages.append(f"{objective}: range limited to {lo:.6g}..{hi:.6g} by the saturation torque")
-
-        def f(b: np.ndarray, cm: CurrentModel = cm, case: _Case = c) -> np.ndarray:
-            b = np.asarray(b, dtype=float).reshape(-1, 1)
-            return cycle_energy(load, case.parts.at(b), b, cm)
-
-        start = _start(f, lo, hi, guesses)
-        if "template" not in cache:
-            template = pd.energy_template(load.omega_dot_l, load.omega_l, load.A, t_c)
-            opts = {**_ENERGY_OPTIONS, **(options or {})}
-            prepared = backend.prepare(template.model, list(template.params.values()), opts)
-            cache["template"] = (template, prepared)
-        template, prepared = cache["template"]
+        start = _start(_energy_function(load, c, cm), lo, hi, guesses)
         scale = float(np.sqrt(c.mom.c2 * c.mom.a2) ** 0.5) or 1.0
         values = {
             "J_m": float(c.motor.J_m_kg_m2),
@@ -514,15 +598,71 @@ def _solve_current_energy(
             "s0": float(cycle_integral(A * w, t_c)) + cm.k_i0 * t_c,
             "delta": _DELTA_REL * scale,
         }
-        report, beta = pd.solve_energy(template, prepared, values, start, (lo, hi))
+        todo.append((c, cm, values, start, (lo, hi)))
+    if not todo:
+        return
+    betas: list[float | None] = [None] * len(todo)
+    rest = list(range(len(todo)))
+    if use_fast:
+        begin = time.perf_counter()
+        if "groups" not in cache:  # the template's samples (pyomo_discrete.energy_template)
+            cache["groups"] = pd.group_samples((load.omega_dot_l, load.omega_l, load.A), t_c / load.omega_l.shape[0])
+        (wd_u, w_u, a_u), weight = cache["groups"]
+        per = {k: np.array([t[2][k] for t in todo], dtype=float) for k in pd.ENERGY_PARAMETERS}
+        data = fast.EnergyData(wd_u, w_u, a_u, weight, **per)
+        lo_hi = np.array([t[4] for t in todo], dtype=float)
+        res = fast.minimise_energy(
+            data, lo_hi[:, 0], lo_hi[:, 1], np.array([t[3] for t in todo]), [_log_grid(*t[4]) for t in todo]
+        )
+        served = [i for i in range(len(todo)) if res.ok[i]]
+        if served:
+            _attach([todo[i][0] for i in served], _fast_report(res, time.perf_counter() - begin), objective)
+        for i in served:
+            betas[i] = float(res.beta[i])
+        rest = [i for i in range(len(todo)) if not res.ok[i]]
+    for i in rest:
+        c, _cm, values, start, (lo, hi) = todo[i]
+        if "template" not in cache:
+            template = pd.energy_template(load.omega_dot_l, load.omega_l, load.A, t_c)
+            opts = {**_ENERGY_OPTIONS, **(options or {})}
+            prepared = backend.prepare(template.model, list(template.params.values()), opts)
+            cache["template"] = (template, prepared)
+        template, prepared = cache["template"]
+        report, betas[i] = pd.solve_energy(template, prepared, values, start, (lo, hi))
         _attach([c], report, objective, setup_seconds=prepared.setup_seconds)
+    for (c, cm, *_), beta in zip(todo, betas, strict=True):
         if beta is None:
             continue
         c.values[key_b] = beta
-        c.values[key_e] = float(f(np.array([beta]))[0])
+        c.values[key_e] = float(_energy_function(load, c, cm)(np.array([beta]))[0])
 
 
-def _solve_peak(cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend, options: Any, joint: bool) -> None:
+def _energy_function(load: GearboxLoad, case: _Case, cm: CurrentModel) -> Any:
+    """The exact cycle energy of ``case``'s motor against gear ratios (``cycle_energy``, every sample). [J]"""
+
+    def f(b: np.ndarray) -> np.ndarray:
+        b = np.asarray(b, dtype=float).reshape(-1, 1)
+        return cycle_energy(load, case.parts.at(b), b, cm)
+
+    return f
+
+
+def _solve_peak(
+    cases: Sequence[_Case], load: GearboxLoad, backend: SolverBackend, options: Any, joint: bool, use_fast: bool
+) -> None:
+    if use_fast and cases:  # every sample, quasi-convex bisection (discrete_fast.minimise_peak)
+        begin = time.perf_counter()
+        res = fast.minimise_peak(
+            np.stack([c.parts.c for c in cases]),
+            np.stack([c.parts.a for c in cases]),
+            np.array([c.lo for c in cases]),
+            np.array([c.hi for c in cases]),
+        )
+        _attach(cases, _fast_report(res, time.perf_counter() - begin), "peak_torque")
+        for c, beta in zip(cases, res.beta, strict=True):
+            c.values["beta_peak"] = float(beta)
+            c.values["m_peak_nm"] = float(np.max(np.abs(ideal_torque(load, c.motor, float(beta)))))
+        return
     A = load.A
     todo = list(cases)
     active: dict[int, np.ndarray] = {}
