@@ -74,16 +74,103 @@ def start_fork_server(sizer) -> float:
     return time.perf_counter() - t0
 
 
+ACCOUNT: dict = {}
+"""What ``timed`` gathered about the last batch: outcomes with their finish times, driver CPU."""
+
+
+def _recording_finish(finish):
+    """``Sizing._finish`` that also notes each outcome, when the driver got it and its CPU [s] spent there."""
+
+    def wrapped(self, job, outcome):
+        t, c = time.perf_counter(), time.process_time()
+        finish(self, job, outcome)
+        ACCOUNT["outcomes"].append((outcome, t))
+        ACCOUNT["finish_cpu"] += time.process_time() - c
+        ACCOUNT["finish_wall"] += time.perf_counter() - t
+
+    return wrapped
+
+
 def timed(intake: Path, out: Path, options: BatchOptions, sizer) -> tuple[float, BatchResult, float, float, float]:
-    """Wall time [s], result, CPU time of driver and workers [s], 1-minute load average before and after."""
-    before = os.getloadavg()[0]
-    c0 = time.process_time() + fork_server_cpu()
-    t0 = time.perf_counter()
-    result = run_batch(intake, out, options, sizer=sizer)
-    wall = time.perf_counter() - t0
-    time.sleep(0.2)  # let the fork server reap the last workers
-    cpu = time.process_time() + fork_server_cpu() - c0
+    """Wall time [s], result, CPU time of driver and workers [s], 1-minute load average before and after.
+
+    ``ACCOUNT`` then holds the outcomes (with the workers' CPU and wait), the driver's CPU and the
+    batch's start and end (``accounting`` reads it)."""
+    from servosize.batch import runner
+
+    ACCOUNT.clear()
+    ACCOUNT.update(outcomes=[], finish_cpu=0.0, finish_wall=0.0, workers=options.workers)
+    original = runner.Sizing._finish
+    runner.Sizing._finish = _recording_finish(original)
+    try:
+        before = os.getloadavg()[0]
+        d0 = time.process_time()
+        c0 = d0 + fork_server_cpu()
+        t0 = time.perf_counter()
+        result = run_batch(intake, out, options, sizer=sizer)
+        wall = time.perf_counter() - t0
+        ACCOUNT.update(t0=t0, t1=t0 + wall, driver_cpu=time.process_time() - d0)
+        time.sleep(0.2)  # let the fork server reap the last workers
+        cpu = time.process_time() + fork_server_cpu() - c0
+    finally:
+        runner.Sizing._finish = original
     return wall, result, cpu, before, os.getloadavg()[0]
+
+
+def accounting(name: str) -> str:
+    """Where the last batch's time went, from ``ACCOUNT`` (CPU figures hold under load, wall ones do not).
+
+    - worker CPU per workbook: user + system of the worker process during the attempt
+      (``Outcome.cpu_s``), the first workbook of each fresh worker apart from the later ones;
+    - worker CPU / wall: below 1 when the worker was waiting for a core (other processes) or for I/O;
+    - worker idle share: time the warm workers waited for the next workbook (``Outcome.wait_s``)
+      over their waiting + sizing time;
+    - driver CPU per workbook: this process during ``run_batch`` (planning, scheduling, moving
+      outputs, hashing them, ledger commits), of it the part in ``Sizing._finish``;
+    - tail: worker-seconds idle at the end, when fewer workbooks than workers were left.
+    """
+    done = [(o, t) for o, t in ACCOUNT["outcomes"] if o.kind == "done" and o.cpu_s]
+    if not done:
+        return f"{name}: no accounting (no outcome carried CPU figures)"
+    n = len(ACCOUNT["outcomes"])
+    first = [o.cpu_s for o, _ in done if o.worker_job == 1]
+    later = [o.cpu_s for o, _ in done if o.worker_job > 1]
+    busy = sum(o.seconds for o, _ in done)
+    wait = sum(o.wait_s for o, _ in done)
+    ends = sorted(t for _, t in ACCOUNT["outcomes"])
+    w = ACCOUNT["workers"]
+    tail = sum(ACCOUNT["t1"] - t for t in ends[-w:-1]) if w > 1 and len(ends) >= w else 0.0
+    med = statistics.median
+    parts = [
+        f"{name}: worker CPU per workbook median {med([o.cpu_s for o, _ in done]):.3f} s "
+        f"(first of a fresh worker {med(first):.3f} s x{len(first)}"
+        + (f", later {med(later):.3f} s x{len(later)}" if later else "")
+        + f"); worker CPU / wall {sum(o.cpu_s for o, _ in done) / busy:.2f}",
+        f"worker idle share {wait / (wait + busy):.3f} (waits median {1000 * med([o.wait_s for o, _ in done]):.1f} ms)",
+        f"driver CPU {ACCOUNT['driver_cpu'] / n * 1000:.1f} ms per workbook "
+        f"(in Sizing._finish {ACCOUNT['finish_cpu'] / n * 1000:.1f} ms CPU, "
+        f"{ACCOUNT['finish_wall'] / n * 1000:.1f} ms wall)",
+        f"tail {tail:.2f} worker-s idle at the end",
+    ]
+    return "; ".join(parts)
+
+
+def in_process(source: Path, runs: int, report: bool) -> str:
+    """CPU [s] of ``run_workbook`` in this process, after the fork server's imports and one warm-up run."""
+    import importlib
+
+    importlib.import_module("servosize.batch.warm")
+    cpus = []
+    with tempfile.TemporaryDirectory(prefix="bench-inproc-") as d:
+        for i in range(runs + 1):
+            c = time.process_time()
+            run_workbook(source, Path(d) / f"o{i}", report=report)
+            cpus.append(time.process_time() - c)
+    tag = "with PDF" if report else "no PDF"
+    return (
+        f"in-process reference ({tag}, this process after servosize.batch.warm): first run {cpus[0]:.3f} s CPU, "
+        f"then median {statistics.median(cpus[1:]):.3f} s CPU over {runs} (min {min(cpus[1:]):.3f})"
+    )
 
 
 def describe(name: str, seconds: float, result: BatchResult, cpu: float, load: tuple[float, float]) -> str:
@@ -114,6 +201,9 @@ def main() -> None:
     ap.add_argument("--source", type=Path, default=ROOT / "workbooks" / "thesis-case-study.xlsx")
     ap.add_argument("--modes", default="no PDF,with PDF", help="comma-separated: 'no PDF', 'with PDF'")
     ap.add_argument("--dask", action="store_true", help="also a 2-worker Dask LocalCluster (with the PDF)")
+    ap.add_argument(
+        "--in-process", type=int, default=0, metavar="N", help="also N warm in-process runs per mode (reference CPU)"
+    )
     ap.add_argument("--append", action="store_true", help="append the figures to bench/RESULTS.md")
     args = ap.parse_args()
     from servosize.batch import runner
@@ -134,10 +224,12 @@ def main() -> None:
             tag = mode.replace(" ", "")
             t1, r1, c1, *l1 = timed(intake, tmp / f"out1-{tag}", BatchOptions(workers=1), sizer)
             lines.append(describe(f"{mode}, 1 worker", t1, r1, c1, l1))
+            lines.append(accounting(f"{mode}, 1 worker"))
             t2, r2, c2, *l2 = timed(intake, tmp / f"out2-{tag}", BatchOptions(workers=2), sizer)
             lines.append(describe(f"{mode}, 2 workers", t2, r2, c2, l2))
+            lines.append(accounting(f"{mode}, 2 workers"))
             lines.append(f"{mode}: 2 workers / 1 worker throughput = T1 / T2 = {t1 / t2:.2f} (target >= 1.8)")
-            print("\n".join(lines[-3:]), file=sys.stderr, flush=True)  # progress; the summary goes to stdout
+            print("\n".join(lines[-5:]), file=sys.stderr, flush=True)  # progress; the summary goes to stdout
             last_out = tmp / f"out2-{tag}"
         if last_out is not None:
             tu, ru, *_ = timed(intake, last_out, BatchOptions(workers=2), run_workbook)
@@ -148,6 +240,9 @@ def main() -> None:
                 f"engine and catalogs, summaries) = {1000 * tu / args.count:.2f} ms per workbook; ledger check "
                 f"{1000 * ru.plan_seconds / args.count:.2f} ms per unchanged workbook (target <= 20 ms)"
             )
+        for mode in modes if args.in_process else ():
+            lines.append(in_process(args.source, args.in_process, report=SIZERS[mode] is run_workbook))
+            print(lines[-1], file=sys.stderr, flush=True)
         if args.dask:
             from distributed import LocalCluster
 

@@ -107,6 +107,16 @@ class Outcome:
     settled : bool
         False when the result must not be kept as final: an environment fault (``OSError``
         such as a full disk, ``MemoryError``) or a workbook that changed while it was sized.
+    cpu_s : float
+        CPU time (user + system, all threads) of the worker process during the attempt,
+        from ``resource.getrusage``. [s]
+    wait_s : float
+        Wall time the warm worker waited for this request after answering the previous one
+        (its idle time between workbooks; 0 for its first request and for one-attempt children). [s]
+    worker_pid : int
+        Process id of the worker that sized it (0 when unknown).
+    worker_job : int
+        Which of its worker's workbooks this was: 1 for the first a fresh process sized.
     """
 
     kind: OutcomeKind
@@ -118,6 +128,10 @@ class Outcome:
     staging: str = ""
     input_sha256: str = ""
     settled: bool = True
+    cpu_s: float = 0.0
+    wait_s: float = 0.0
+    worker_pid: int = 0
+    worker_job: int = 0
 
 
 _SIZE = re.compile(r"^\s*(?P<n>\d+(?:\.\d+)?)\s*(?P<u>[kmgt]?i?b?)?\s*$", re.IGNORECASE)
@@ -342,6 +356,7 @@ def worker_main(conn, watch, memory_limit: int | None, max_jobs: int) -> None:
     limit = _apply_memory_limit(memory_limit)
     enabled = False
     done = 0
+    answered = None  # perf_counter when the previous answer was sent: the wait for work starts there
     while True:
         try:
             request = conn.recv()
@@ -350,11 +365,12 @@ def worker_main(conn, watch, memory_limit: int | None, max_jobs: int) -> None:
         if request is None:
             return
         t0 = time.perf_counter()
+        waited = t0 - answered if answered is not None else 0.0
         _redirect_output(Path(request.staging) / LOG_FILE)
         if not enabled:  # faulthandler writes to fd 2, which each attempt points at its own log
             faulthandler.enable(file=sys.stderr, all_threads=True)
             enabled = True
-        outcome = size_request(request, limit, t0)
+        outcome = size_request(request, limit, t0, wait_s=waited, job=done + 1)
         done += 1
         recycle = must_recycle(outcome, done, max_jobs, resident_bytes())
         with contextlib.suppress(Exception):
@@ -364,11 +380,18 @@ def worker_main(conn, watch, memory_limit: int | None, max_jobs: int) -> None:
             conn.send(recycle)
         except OSError:
             return
+        answered = time.perf_counter()
         if recycle:
             return
 
 
-def size_request(request: Request, limit: int | None, t0: float) -> Outcome:
+def process_cpu_s() -> float:
+    """User + system CPU time of this process so far, all threads (``getrusage``). [s]"""
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    return ru.ru_utime + ru.ru_stime
+
+
+def size_request(request: Request, limit: int | None, t0: float, *, wait_s: float = 0.0, job: int = 1) -> Outcome:
     """Size ``request.workbook`` into ``request.staging`` and leave ``outcome.pickle`` there.
 
     Parameters
@@ -379,12 +402,17 @@ def size_request(request: Request, limit: int | None, t0: float) -> Outcome:
         The ``RLIMIT_AS`` in force [B] (for the message of a ``MemoryError``).
     t0 : float
         ``time.perf_counter()`` at the start of the attempt. [s]
+    wait_s : float
+        The worker's wait for this request (``Outcome.wait_s``). [s]
+    job : int
+        Which of the worker's workbooks this is (``Outcome.worker_job``).
 
     Returns
     -------
     Outcome
         What was written (``done``).
     """
+    cpu0 = process_cpu_s()
     staging = Path(request.staging)
     workbook = Path(request.workbook)
     from servosize.batch.fingerprint import external_catalog_paths, hash_external
@@ -412,6 +440,7 @@ def size_request(request: Request, limit: int | None, t0: float) -> Outcome:
         settled = False
         note = "the workbook changed while it was sized; it is sized again next batch"
         report = dataclasses.replace(report, messages=[*report.messages, note])
+    accounting = {"cpu_s": process_cpu_s() - cpu0, "wait_s": wait_s, "worker_pid": os.getpid(), "worker_job": job}
     outcome = Outcome(
         kind="done",
         report=report,
@@ -419,6 +448,7 @@ def size_request(request: Request, limit: int | None, t0: float) -> Outcome:
         seconds=time.perf_counter() - t0,
         input_sha256=before,
         settled=settled,
+        **accounting,
     )
     try:
         data = pickle.dumps(outcome)
@@ -431,6 +461,7 @@ def size_request(request: Request, limit: int | None, t0: float) -> Outcome:
                 report=_internal_error(workbook, f"internal error: the report cannot be pickled: {exc}", t0),
                 input_sha256=before,
                 settled=settled,
+                **accounting,
             )
         )
     tmp = staging / (OUTCOME_FILE + ".tmp")

@@ -155,20 +155,25 @@ class LocalPool:
         # the liveness pipe: this process holds the only writer; each worker watches its
         # reading end and kills itself at end of file, i.e. when the driver dies (even by kill -9)
         watch_r, watch_w = ctx.Pipe(duplex=False)
+
+        def fill() -> None:
+            while pending and len(running) < self.workers:
+                job = pending.popleft()
+                job.attempt += 1
+                request = make_request(job)
+                worker = self._assign(ctx, request, idle, watch_r)
+                running.append(_Running(job, request, worker, time.monotonic()))
+
         try:
             while (pending or running) and not stop.is_set():
-                while pending and len(running) < self.workers:
-                    job = pending.popleft()
-                    job.attempt += 1
-                    request = make_request(job)
-                    worker = self._assign(ctx, request, idle, watch_r)
-                    running.append(_Running(job, request, worker, time.monotonic()))
+                fill()
                 self._reap()
                 now = time.monotonic()
                 next_deadline = min(r.started + self.timeout_s for r in running)
                 handles = [h for r in running for h in (r.worker.conn, r.worker.process.sentinel)]
                 wait(handles, timeout=max(0.0, min(next_deadline - now, 0.5)))
                 now = time.monotonic()
+                finished = []
                 for r in list(running):
                     outcome = self._poll(r, now, idle)
                     if outcome is None:
@@ -178,7 +183,13 @@ class LocalPool:
                         on_retry(r.job, outcome)
                         pending.appendleft(r.job)
                     else:
-                        on_outcome(r.job, outcome)
+                        finished.append((r.job, outcome))
+                # the freed workers get their next workbook first, then this process moves the finished
+                # ones' outputs into place and commits their rows (fsyncs, ~30 ms each): no worker waits for that
+                if not stop.is_set():
+                    fill()
+                for job, outcome in finished:
+                    on_outcome(job, outcome)
         finally:  # stopped or failed: kill what runs, forget its staging (it is re-sized next time)
             for r in running:
                 if r.worker.process.exitcode is None:

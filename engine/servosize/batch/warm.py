@@ -8,10 +8,21 @@ registry (``servosize.units.registry``), makes that a one-off cost per batch: ev
 is forked with them in memory (copy-on-write). A module that fails to import is skipped
 (the sizing then reports the failure itself): a broken module must never take the fork
 server down with it. Nothing here starts a thread (a fork server must stay single-threaded).
+
+Then what the first workbook of every process would otherwise build (``warm_caches``): the
+pydantic models of the catalog rows (``catalogs.schema.row_model``, derived from the code
+only; the catalogs themselves are still read by each worker, so a catalog edited between two
+batches of ``watch`` is read afresh) and the report's templates, fonts and first WeasyPrint
+layout (``servosize.report.render.warm_up``). Last, ``gc.freeze()``: everything the server
+holds moves to the collector's permanent generation, so a worker's full collections neither
+walk those ~2 x 10^5 objects (CPU per workbook) nor write to their pages (which would copy
+every page shared with the server, copy-on-write): the remedy the ``gc`` documentation gives
+for processes forked without exec.
 """
 
 from __future__ import annotations
 
+import gc
 import importlib
 import pkgutil
 
@@ -78,4 +89,31 @@ def warm_up() -> list[str]:
     return failed
 
 
-FAILED = warm_up()
+def warm_caches() -> list[str]:
+    """Build the per-process caches every workbook's sizing and report use; return the names that failed."""
+    failed = []
+    try:
+        from servosize.catalogs.schema import COLUMNS, row_model
+
+        for kind in COLUMNS:
+            row_model(kind)
+    except Exception:
+        failed.append("servosize.catalogs.schema.row_model")
+    try:
+        from servosize.report.render import warm_up as warm_report
+
+        warm_report()
+    except Exception:
+        failed.append("servosize.report.render.warm_up")
+    return failed
+
+
+def freeze_heap() -> int:
+    """Collect once, then move every object left to the permanent generation (``gc.freeze``); their number."""
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
+
+
+FAILED = warm_up() + warm_caches()
+FROZEN = freeze_heap()

@@ -935,3 +935,48 @@ def render_report(
         _html_to_pdf(html, fetcher, tmp)
     timings.pdf_s = time.perf_counter() - t0
     return timings
+
+
+_WARM_UP_HTML = (
+    '<!DOCTYPE html><html><head><meta charset="utf-8"><link rel="stylesheet" href="asset:report.css"></head>'
+    "<body><h1>servosize</h1><h2>Axis</h2><p>RMS motor torque M_rms = 1.234 N m, <b>ok</b>, <i>note</i></p>"
+    "<table><thead><tr><th>motor</th><th>value</th></tr></thead><tbody><tr><td>M-1</td><td>0.5</td></tr>"
+    "</tbody></table></body></html>"
+)
+
+
+def warm_up(templates_dir: str | os.PathLike[str] | None = None) -> None:
+    """Load, once per process, what every report needs, for a process that renders many (issue 16).
+
+    Used by the batch's fork server (``servosize.batch.warm``), so that every worker forked
+    from it starts with: the Jinja2 environment of ``templates_dir`` with every template of
+    the report compiled (``_environment``), this thread's ``FontConfiguration``
+    (``_font_config``), WeasyPrint's first layout done (a small page in the report's own
+    stylesheet through ``AssetFetcher``: Pango's fonts and WeasyPrint's caches are loaded on
+    the first document, ~0.15 s) and one small figure drawn on Agg (FreeType faces and
+    Matplotlib's text caches). Writes no file and starts no thread; a report rendered after it
+    is the same as one rendered without it.
+
+    Parameters
+    ----------
+    templates_dir : path, optional
+        As for ``render_report``; default the repository's ``templates/``.
+    """
+    import io
+
+    tdir = Path(templates_dir) if templates_dir is not None else default_templates_dir()
+    env = _environment(tdir.resolve())
+    for name in env.list_templates(extensions=["j2"]):
+        env.get_template(name)
+    fetcher = AssetFetcher({"report.css": ((tdir / "report" / "report.css").read_bytes(), _MIME["css"])})
+    with _no_gc():
+        HTML(string=_WARM_UP_HTML, base_url=ASSET_SCHEME, url_fetcher=fetcher).write_pdf(
+            io.BytesIO(), font_config=_font_config()
+        )
+        fig = figures._figure(1.2)
+        ax = fig.add_subplot(1, 1, 1)
+        ax.plot([0.0, 1.0, 2.0], [0.0, 1.5, 1.0], label="warm-up")
+        ax.set_title("warm-up")
+        ax.set_xlabel("t [s]")
+        ax.legend()
+        figures.figure_bytes(fig)

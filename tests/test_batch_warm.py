@@ -1,0 +1,123 @@
+"""Warm workers (issue 16): what the fork server prepares, the per-workbook accounting, the scheduling order.
+
+- ``servosize.batch.warm`` imported in a fresh interpreter (as the fork server does): nothing
+  fails, no thread is started, the report's and the catalogs' per-process caches are built and
+  the heap is frozen (``gc.freeze``) for the workers forked after it;
+- ``report.render.warm_up`` changes no report: the HTML and every asset (figures, CSS) are
+  byte-identical before and after it;
+- a warm worker's ``Outcome`` carries its CPU time, its wait for work and which of its
+  workbooks it was; the driver sends a freed worker its next workbook before it moves the
+  finished one's outputs into place and commits its row (so no worker waits for those fsyncs).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from test_batch_helpers import make_workbook, stable_engine_hash, tiny_sizer  # noqa: F401 (autouse fixture)
+
+ENGINE = Path(__file__).resolve().parents[1] / "engine"
+
+_PROBE = """
+import gc, json, os, threading
+import servosize.batch.warm as warm
+from servosize.catalogs.schema import COLUMNS, row_model
+from servosize.report import render
+print(json.dumps({
+    "failed": warm.FAILED,
+    "frozen": warm.FROZEN,
+    "freeze_count": gc.get_freeze_count(),
+    "python_threads": threading.active_count(),
+    "tasks": len(os.listdir("/proc/self/task")),
+    "row_models": row_model.cache_info().currsize,
+    "kinds": len(COLUMNS),
+    "font_config": getattr(render._FONTS, "config", None) is not None,
+    "environments": render._environment.cache_info().currsize,
+}))
+"""
+
+
+@pytest.mark.timeout(180)
+def test_fork_server_warm_up_is_complete_single_threaded_and_frozen() -> None:
+    env = {**os.environ, "PYTHONPATH": str(ENGINE), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    env["MKL_NUM_THREADS"] = "1"
+    out = subprocess.run(
+        [sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, check=True, timeout=170
+    ).stdout
+    probe = json.loads(out.strip().splitlines()[-1])
+    assert probe["failed"] == []
+    assert probe["frozen"] > 50_000 and probe["freeze_count"] > 50_000  # the imports' objects, ~2e5
+    assert probe["python_threads"] == 1
+    if sys.platform == "linux":
+        assert probe["tasks"] == 1  # no native thread either: fork() copies only the calling thread
+    assert probe["row_models"] == probe["kinds"] == 3
+    assert probe["font_config"] and probe["environments"] == 1
+
+
+@pytest.mark.timeout(300)
+def test_report_warm_up_changes_no_report() -> None:
+    from outcome_fixtures import make_outcome
+    from servosize.report.render import build_html, warm_up
+
+    before = build_html(make_outcome())
+    warm_up()
+    after = build_html(make_outcome())
+    assert after[0] == before[0]
+    assert sorted(after[1]) == sorted(before[1])
+    for name, (data, mime) in before[1].items():
+        assert after[1][name] == (data, mime), name
+
+
+@pytest.mark.timeout(120)
+def test_warm_worker_accounting_and_next_workbook_sent_before_the_commit(tmp_path: Path) -> None:
+    from servosize.batch.isolation import Request
+    from servosize.batch.local_pool import Job, LocalPool
+
+    intake = tmp_path / "in"
+    intake.mkdir()
+    order = ["w1", "w2", "w3"]
+    for name in order:
+        make_workbook(intake / f"{name}.xlsx", inertia=1.0, action="pid")
+    events: list[tuple[str, str]] = []
+    outcomes: dict[str, object] = {}
+
+    def request(job: Job) -> Request:
+        d = tmp_path / "staging" / f"{job.name}.{job.attempt}"
+        d.mkdir(parents=True)
+        events.append(("sent", job.name))
+        return Request(workbook=str(job.path), staging=str(d), sizer=tiny_sizer, memory_limit=None)
+
+    def finished(job: Job, outcome) -> None:
+        events.append(("committed", job.name))
+        outcomes[job.name] = outcome
+
+    pool = LocalPool(workers=1, timeout_s=60.0, max_jobs=10)
+    pool.run(
+        [Job(n, intake / f"{n}.xlsx") for n in order],
+        tiny_sizer,
+        request,
+        finished,
+        lambda j, o: None,
+        threading.Event(),
+    )
+    assert events == [
+        ("sent", "w1"),
+        ("sent", "w2"),  # w1's worker has its next workbook before w1's outputs are committed
+        ("committed", "w1"),
+        ("sent", "w3"),
+        ("committed", "w2"),
+        ("committed", "w3"),
+    ]
+    pids = {n: outcomes[n].report.messages[0] for n in order}
+    assert len(set(pids.values())) == 1 and pool.started_workers == 1  # one warm worker sized all three
+    assert [outcomes[n].worker_job for n in order] == [1, 2, 3]
+    assert {f"pid={outcomes[n].worker_pid}" for n in order} == set(pids.values())
+    assert all(outcomes[n].cpu_s > 0.0 for n in order)
+    assert outcomes["w1"].wait_s == 0.0 and all(outcomes[n].wait_s >= 0.0 for n in order)
