@@ -35,6 +35,7 @@ from servosize import __version__
 from servosize import quantities as q
 from servosize.atomic import atomic_path
 from servosize.report import figures, sections
+from servosize.report.pdf_images import png_passthrough
 from servosize.results import AxisOutcome, ProjectOutcome
 from servosize.units import split_header
 
@@ -875,7 +876,7 @@ def build_html(
 
 
 def _html_to_pdf(html: str, fetcher: AssetFetcher, target: str | os.PathLike[str]) -> None:
-    with _no_gc():
+    with _no_gc(), png_passthrough():
         HTML(string=html, base_url=ASSET_SCHEME, url_fetcher=fetcher).write_pdf(target, font_config=_font_config())
 
 
