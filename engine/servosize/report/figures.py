@@ -1,9 +1,12 @@
 """Figures of the design report, drawn with Matplotlib's object API (no pyplot state).
 
 Every function takes plain result objects (``servosize.results``) and returns a
-``matplotlib.figure.Figure`` on an Agg canvas, or ``None`` when the data for it is
-missing. ``figure_bytes`` turns one into PNG or SVG bytes for the report's asset fetcher.
-Speeds are shown in rpm, everything else SI, as in the results workbook.
+``matplotlib.figure.Figure`` on an Agg canvas (``raster.ReportCanvas``: text measured and
+rasterised once per process), or ``None`` when the data for it is missing. ``figure_bytes``
+turns one into PNG or SVG bytes for the report's asset fetcher. Inside ``reused()`` (the
+report's renderer) a function re-uses its kind's figure from the last call instead of
+building a new one (``pool``); the figure is then valid until it is encoded by
+``figure_bytes``. Speeds are shown in rpm, everything else SI, as in the results workbook.
 """
 
 from __future__ import annotations
@@ -21,6 +24,9 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from servosize.quantities import RAD_S_TO_RPM
+from servosize.report import pool
+from servosize.report.pool import reused
+from servosize.report.raster import ReportCanvas
 from servosize.results import ContinuousPlot, Curve, Envelope
 from servosize.units import split_header
 
@@ -35,11 +41,26 @@ __all__ = [
     "fixed_titles",
     "objective_figure",
     "profiles_figure",
+    "reused",
     "thin",
 ]
 
 WIDTH_IN = 6.7  # fits an A4 page with 18 mm margins
 _C = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#17becf", "#7f7f7f")
+
+
+def _adjust(
+    height_in: float, width_in: float, left: float, right: float, bottom: float, top: float, ws: float, hs: float
+) -> dict[str, float]:
+    """``subplots_adjust`` keywords for margins given in inches."""
+    return {
+        "left": left / width_in,
+        "right": 1 - right / width_in,
+        "bottom": bottom / height_in,
+        "top": 1 - top / height_in,
+        "wspace": ws,
+        "hspace": hs,
+    }
 
 
 def _figure(
@@ -53,18 +74,32 @@ def _figure(
     wspace: float = 0.25,
     hspace: float = 0.3,
 ) -> Figure:
-    """A figure on an Agg canvas with fixed margins in inches (constrained layout doubles the time)."""
+    """A figure on a ``ReportCanvas`` with fixed margins in inches (constrained layout doubles the time)."""
     fig = Figure(figsize=(width_in, height_in))
-    FigureCanvasAgg(fig)
-    fig.subplots_adjust(
-        left=left / width_in,
-        right=1 - right / width_in,
-        bottom=bottom / height_in,
-        top=1 - top / height_in,
-        wspace=wspace,
-        hspace=hspace,
-    )
+    ReportCanvas(fig)
+    fig.subplots_adjust(**_adjust(height_in, width_in, left, right, bottom, top, wspace, hspace))
     return fig
+
+
+def _figure_axes(
+    kind: str,
+    height_in: float,
+    width_in: float = WIDTH_IN,
+    *,
+    nrows: int = 1,
+    ncols: int = 1,
+    sharex: bool = False,
+    squeeze: bool = True,
+    left: float = 0.6,
+    right: float = 0.2,
+    bottom: float = 0.45,
+    top: float = 0.15,
+    wspace: float = 0.25,
+    hspace: float = 0.3,
+) -> tuple[Figure, Any]:
+    """``_figure`` and its ``subplots``; inside ``pool.reused()`` the figure of ``kind`` is re-used."""
+    adjust = _adjust(height_in, width_in, left, right, bottom, top, wspace, hspace)
+    return pool.figure_axes(kind, width_in, height_in, adjust, nrows=nrows, ncols=ncols, sharex=sharex, squeeze=squeeze)
 
 
 MAX_POINTS = 2000
@@ -179,7 +214,7 @@ def figure_bytes(fig: Figure, fmt: Literal["png", "svg"] = "png", dpi: int = 110
     buf = io.BytesIO()
     if fmt == "png":
         fig.set_dpi(dpi)
-        canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+        canvas = fig.canvas if isinstance(fig.canvas, ReportCanvas) else ReportCanvas(fig)
         canvas.draw()
         if _lift_titles(fig, canvas.get_renderer()):
             canvas.draw()
@@ -196,6 +231,7 @@ def figure_bytes(fig: Figure, fmt: Literal["png", "svg"] = "png", dpi: int = 110
     # 9-panel fits figure). The figure is garbage once returned; only its pixel buffer is freed now.
     fig.canvas.renderer = None
     fig.canvas._lastKey = None
+    pool.release(fig)
     return buf.getvalue()
 
 
@@ -237,8 +273,7 @@ def profiles_figure(profiles: Mapping[str, np.ndarray]) -> Figure | None:
     if t is None or len(t[1]) == 0:
         return None
     t_s = t[1]
-    fig = _figure(4.8, top=0.45, left=0.65, wspace=0.3, hspace=0.45)
-    ax = fig.subplots(2, 2, sharex=True)
+    fig, ax = _figure_axes("profiles", 4.8, nrows=2, ncols=2, sharex=True, top=0.45, left=0.65, wspace=0.3, hspace=0.45)
     panels = [
         (ax[0, 0], _column(profiles, "N m", ("M",)), 1.0, "Motor torque M [N m]", "M [N m]"),
         (ax[0, 1], _column(profiles, "rad/s", ("omega_m",)), RAD_S_TO_RPM, "Motor speed n [rpm]", "n [rpm]"),
@@ -302,8 +337,7 @@ def envelope_figure(env: Envelope | None, ratings: Mapping[str, Any] | None = No
     """
     if env is None:
         return None
-    fig = _figure(3.6, top=0.3, right=0.2)
-    ax = fig.subplots()
+    fig, ax = _figure_axes("envelope", 3.6, top=0.3, right=0.2)
     w = _finite(env.speed_rad_s) * RAD_S_TO_RPM
     ws, wm = _cycle(env)
     ax.plot(ws, wm, ".", ms=2, color=_C[2], label="operating cycle M(n)", rasterized=True)
@@ -369,8 +403,9 @@ def candidates_figure(
         return None
     labels = [f"{e.get('motor', '?')} + {e.get('gearbox', '?')} (beta {float(e.get('beta') or 0):.3g})" for e in ranked]
     longest = max(len(t) for t in labels)
-    fig = _figure(0.9 + 0.26 * len(ranked), left=min(3.6, 0.3 + 0.058 * longest), top=0.3, bottom=0.45)
-    ax = fig.subplots()
+    fig, ax = _figure_axes(
+        "candidates", 0.9 + 0.26 * len(ranked), left=min(3.6, 0.3 + 0.058 * longest), top=0.3, bottom=0.45
+    )
     values = [float(e["objective"]) for e in ranked]
 
     def chosen(e: Mapping[str, Any]) -> bool:
@@ -438,8 +473,7 @@ def efficiency_figure(env: Envelope | None) -> Figure | None:
     eta = _finite(env.eta_map)
     if not np.isfinite(eta).any():
         return None
-    fig = _figure(3.6, top=0.3)
-    ax = fig.subplots()
+    fig, ax = _figure_axes("efficiency", 3.6, top=0.3)
     efficiency_map_axes(fig, ax, env.map_speed_rad_s, env.map_torque_nm, eta)
     ax.plot(
         *_cycle(env),
@@ -474,8 +508,7 @@ def discrete_figure(entries: Sequence[Mapping[str, Any]], max_motors: int = 24) 
         return None
     longest = max(len(str(e.get("motor", "?"))) + (0 if e.get("feasible") else 13) for e in rows)
     height = 1.3 + 0.24 * len(rows)
-    fig = _figure(height + 0.25, left=min(3.0, 0.25 + 0.062 * longest), top=0.8, bottom=0.45)
-    ax = fig.subplots()
+    fig, ax = _figure_axes("discrete", height + 0.25, left=min(3.0, 0.25 + 0.062 * longest), top=0.8, bottom=0.45)
     marks = (  # thesis fig. 4.5: blue dot M_rms, green cross linear, black asterisk quadratic E_mot
         ("beta_rms", "o", _C[0], "beta_rms (min M_rms)"),
         ("beta_e_mot_linear", "x", _C[2], "beta_e_mot, linear g (min E_mot)"),
@@ -528,8 +561,7 @@ def continuous_figure(plot: ContinuousPlot | None, value_label: str = "objective
     alpha, beta = _finite(plot.alpha), _finite(plot.beta)
     if value.shape != (len(beta), len(alpha)) or not np.isfinite(value).any():
         return None
-    fig = _figure(3.8, top=0.3, left=0.75)
-    ax = fig.subplots()
+    fig, ax = _figure_axes("continuous", 3.8, top=0.3, left=0.75)
     masked = np.ma.masked_invalid(value)
     cs = ax.contourf(alpha, beta, masked, levels=18, cmap="viridis")
     ax.contour(alpha, beta, masked, levels=cs.levels, colors="white", linewidths=0.3)
@@ -575,8 +607,10 @@ def fits_figure(fits: Sequence[Curve], points: Sequence[Curve]) -> Figure | None
     n = max(len(fits), len(points))
     cols = min(n, 3)
     rows = -(-n // cols)
-    fig = _figure(2.3 * rows + 0.25, left=0.7, top=0.5, wspace=0.45, hspace=0.6)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    fig, grid = _figure_axes(
+        "fits", 2.3 * rows + 0.25, nrows=rows, ncols=cols, squeeze=False, left=0.7, top=0.5, wspace=0.45, hspace=0.6
+    )
+    axes = np.atleast_1d(grid).ravel()
     handles: dict[str, Any] = {}
     for k in range(n):
         ax = axes[k]
@@ -620,8 +654,7 @@ def objective_figure(curves: Sequence[Curve], y_label: str = "objective") -> Fig
     """Objective against gear ratio for the leading candidates (log beta)."""
     if not curves:
         return None
-    fig = _figure(3.2, top=0.3)
-    ax = fig.subplots()
+    fig, ax = _figure_axes("objective", 3.2, top=0.3)
     log_ok = True
     for k, c in enumerate(curves):
         x, y = _finite(c.x), _finite(c.y)
@@ -650,8 +683,7 @@ def thermal_figure(profiles: Mapping[str, np.ndarray], thermal: Mapping[str, Any
     if t is None or "T_w [C]" not in profiles:
         return None
     t_s = t[1]
-    fig = _figure(2.6, top=0.3)
-    ax = fig.subplots()
+    fig, ax = _figure_axes("thermal", 2.6, top=0.3)
     ax.plot(*thin(t_s, profiles["T_w [C]"]), color=_C[0], lw=1.2, label="winding T_w")
     if "T_h [C]" in profiles:
         ax.plot(*thin(t_s, profiles["T_h [C]"]), color=_C[1 % len(_C)], lw=1.0, label="housing T_h")

@@ -10,12 +10,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from servosize import quantities as q
 from servosize.machine.result import MachineResult
 from servosize.report.figures import thin
+from servosize.report.pool import figure_axes
 
 __all__ = ["machine_figure", "machine_view"]
 
@@ -32,10 +32,8 @@ DESIGN_NOTE = (
 
 def machine_figure(m: MachineResult) -> Figure:
     """Axes' DC-side powers and the bus (top), supply and braking resistor (middle), capacitor voltage (bottom)."""
-    fig = Figure(figsize=(6.7, 6.2))
-    FigureCanvasAgg(fig)
-    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.08, top=0.97, hspace=0.3)
-    ax = fig.subplots(3, 1, sharex=True)
+    adjust = {"left": 0.11, "right": 0.97, "bottom": 0.08, "top": 0.97, "hspace": 0.3}
+    fig, ax = figure_axes("machine_bus", 6.7, 6.2, adjust, nrows=3, sharex=True)
     t = m.t_s
     for k, (name, p) in enumerate(m.p_axes_w.items()):
         ax[0].plot(*thin(t, p), lw=0.9, color=_C[(k + 2) % len(_C)], label=f"p_dc {name}")

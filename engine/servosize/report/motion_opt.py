@@ -11,21 +11,19 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from servosize import quantities as q
 from servosize.report.figures import thin
+from servosize.report.pool import figure_axes
 
 __all__ = ["motion_figure", "motion_view"]
 
 
 def motion_figure(curves: Any, axis: str) -> Figure:
     """p, v, a of the law and the motor torque M, as given (dashed) and optimised (solid)."""
-    fig = Figure(figsize=(6.7, 6.8))
-    FigureCanvasAgg(fig)
-    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.07, top=0.97, hspace=0.28)
-    ax = fig.subplots(4, 1, sharex=True)
+    adjust = {"left": 0.12, "right": 0.97, "bottom": 0.07, "top": 0.97, "hspace": 0.28}
+    fig, ax = figure_axes("motion", 6.7, 6.8, adjust, nrows=4, sharex=True)
     u = curves.unit
     t = curves.t_s
     for k, (key, label) in enumerate((("p", f"p [{u}]"), ("v", f"v [{u}/s]"), ("a", f"a [{u}/s^2]"), ("M", "M [N m]"))):

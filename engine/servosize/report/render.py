@@ -201,7 +201,7 @@ class _Figures:
 
     def add(self, name: str, make: Callable[[], Any], caption: str) -> dict[str, str] | None:
         t0 = time.perf_counter()
-        with figures.fixed_titles():
+        with figures.fixed_titles(), figures.reused():
             fig = make()
         if fig is None:
             return None

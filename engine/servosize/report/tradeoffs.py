@@ -12,9 +12,9 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from servosize.report.pool import figure_axes
 from servosize.results import ProjectOutcome
 
 __all__ = ["pareto_figure", "tradeoff_view"]
@@ -55,10 +55,7 @@ def pareto_figure(axis_json: dict[str, Any], trade: Any) -> Figure | None:
     if not ok.any():
         return None
     sx, sy = _SCALE.get(cx["key"], (1.0, None))[0], _SCALE.get(cy["key"], (1.0, None))[0]
-    fig = Figure(figsize=(6.7, 3.8))
-    FigureCanvasAgg(fig)
-    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.17, top=0.9)
-    ax = fig.subplots()
+    fig, ax = figure_axes("pareto", 6.7, 3.8, {"left": 0.12, "right": 0.97, "bottom": 0.17, "top": 0.9})
     front = ok & (rank == 0)
     ax.scatter(x[ok & ~front] * sx, y[ok & ~front] * sy, s=10, color="#b0b0b0", label="feasible pairs", zorder=2)
     order = np.argsort(x[front])

@@ -1,0 +1,275 @@
+"""The report's figure re-use and text cache (issue 16): same pixels as fresh figures, no state leak.
+
+``figures.reused()`` hands out one figure per kind again and again (``report/pool.py``), and every
+figure draws on ``raster.ReportCanvas`` (text measured and rasterised once per process). Checked:
+
+- the caching renderer measures text exactly as Matplotlib's Agg renderer and draws a string with
+  the same pixels as Agg at the anchor rounded to whole pixels (the one documented difference);
+- each kind drawn on a re-used figure after a different dataset (other tick counts, log against
+  linear axes, colour bars, hidden panels, legends, a "not available" note) gives the same PNG
+  bytes as a fresh figure of that dataset, both ways round, and the re-used figure holds only the
+  second dataset's artists (the classic state leak of figure re-use);
+- the second axis of a report gets figures equal to those of a report of that axis alone, and two
+  renders of the same input give byte-identical PNGs, caches warm or emptied.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
+
+from outcome_fixtures import make_axis, make_outcome
+from servosize.report import figures, raster
+from servosize.report.machine import machine_figure
+from servosize.report.motion_opt import motion_figure
+from servosize.report.render import build_html
+from servosize.report.tradeoffs import pareto_figure
+from servosize.results import ContinuousPlot, Curve
+
+TEXTS = ("0", "Motor torque M [N m]", "SH-20520650 + 8GA50-070hh003 (flip) (beta 0.333)", "-4000", "k_t1 [N m/A]")
+
+
+def _gc(renderer):
+    gc = renderer.new_gc()
+    gc.set_foreground("#1f77b4")
+    return gc
+
+
+@pytest.mark.parametrize("angle", [0.0, 90.0])
+def test_cached_text_has_agg_pixels_at_whole_pixel_anchors(angle: float) -> None:
+    prop = FontProperties(size=7)
+    for s in TEXTS:
+        agg, cached = RendererAgg(400, 200, 110), raster.CachingRenderer(400, 200, 110)
+        agg.draw_text(_gc(agg), 120.0, 150.0, s, prop, angle)
+        want = np.asarray(agg.buffer_rgba()).copy()
+        assert (want[..., 3] > 0).any(), s  # the string was drawn at all
+        for x, y in ((120.0, 150.0), (120.3, 149.6), (119.7, 150.45)):  # first call fills the cache
+            cached.clear()
+            cached.draw_text(_gc(cached), x, y, s, prop, angle)
+            assert np.array_equal(np.asarray(cached.buffer_rgba()), want), (s, x, y)
+
+
+def test_cached_text_on_canvases_of_other_heights() -> None:
+    """A cache entry made on one canvas draws at the right place on a canvas of another height."""
+    prop = FontProperties(size=9)
+    for height in (90, 333, 200):
+        agg, cached = RendererAgg(300, height, 110), raster.CachingRenderer(300, height, 110)
+        agg.draw_text(_gc(agg), 40.0, 60.0, "Power [W]", prop, 0.0)
+        cached.draw_text(_gc(cached), 40.0, 60.0, "Power [W]", prop, 0.0)
+        assert np.array_equal(np.asarray(cached.buffer_rgba()), np.asarray(agg.buffer_rgba())), height
+
+
+def test_cached_metrics_equal_agg_metrics_and_text_layout() -> None:
+    agg, cached = RendererAgg(100, 100, 110), raster.CachingRenderer(100, 100, 110)
+    for size in (6, 7, 9):
+        prop = FontProperties(size=size)
+        for s in TEXTS:
+            want = agg.get_text_width_height_descent(s, prop, False)
+            assert cached.get_text_width_height_descent(s, prop, False) == want
+            assert cached.get_text_width_height_descent(s, prop, False) == want  # from the cache
+    boxes = []
+    for canvas in (FigureCanvasAgg, raster.ReportCanvas):  # the font-height hook against Matplotlib's fallback
+        fig = Figure(figsize=(3, 2), dpi=110)
+        canvas(fig)
+        t = fig.text(0.1, 0.5, "two lines\nof text (k_t1 [N m/A])", fontsize=7)
+        boxes.append(t.get_window_extent(fig.canvas.get_renderer()).bounds)
+    assert boxes[0] == boxes[1]
+
+
+def _png(make):
+    """PNG of a figure drawn outside any re-use (a fresh figure)."""
+    fig = make()
+    assert fig is not None
+    return figures.figure_bytes(fig)
+
+
+def _machine(n_axes: int, scale: float, given: bool) -> SimpleNamespace:
+    """The parts of a ``MachineResult`` that ``machine_figure`` draws."""
+    t = np.linspace(0.0, 0.8 * scale, 700)
+    axes = {f"ax{k}": scale * 300 * np.sin(2 * np.pi * (k + 1) * t / t[-1]) for k in range(n_axes)}
+    bus = sum(axes.values())
+    return SimpleNamespace(
+        t_s=t,
+        p_axes_w=axes,
+        p_bus_given_w=1.2 * bus if given else None,
+        p_bus_w=bus,
+        optimisation=object() if given else None,
+        p_supply_w=np.maximum(bus, 0),
+        p_brake_w=np.maximum(-bus, 0),
+        u_bus_v=560 + 20 * scale * np.cos(t),
+        bus={"u_nom_v": 560.0, "u_max_v": 800.0} if given else {"u_max_v": 750.0},
+    )
+
+
+def _motion(unit: str, scale: float) -> SimpleNamespace:
+    t = np.linspace(0, 0.5 * scale, 400)
+    law = {"p": scale * t**2, "v": 2 * scale * t, "a": 2 * scale + 0 * t, "M": 3 * np.sin(9 * t)}
+    return SimpleNamespace(unit=unit, t_s=t, before=law, after={k: 0.9 * v for k, v in law.items()})
+
+
+def _trade(n: int, seed: int) -> tuple[dict, SimpleNamespace]:
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform(1, 9, n), rng.uniform(10, 90, n)
+    rank = np.where(np.arange(n) % 4 == 0, 0.0, 1.0)
+    crit = [
+        {"key": "e_tot_j", "sense": "min", "unit": "J"},
+        {"key": "rms_margin", "sense": "max", "unit": "1"},
+        {"key": "cost", "sense": "min", "unit": None},
+    ][: 2 + seed % 2]
+    sweep = [{"rank": 1 if k == 4 else k + 10} for k in range(n)]
+    j = {"trade_off": {"criteria": crit}, "suggestions": [{"pair": 0}, {"pair": 8}][: 1 + seed % 2], "sweep": sweep}
+    j["best"] = {"motor": "m"} if seed % 2 else None
+    return j, SimpleNamespace(values={"e_tot_j": x, "rms_margin": y / 100, "cost": x * y}, pareto_rank=rank)
+
+
+def _datasets():
+    """Two axes differing in everything the figures draw (names, counts, scales, optional parts)."""
+    a = make_axis("feed")
+    b = make_axis("lift", motors=[f"SH-{k:08d}" for k in range(5)], samples=1500, with_map=True)
+    prof_b = {k: v * (37.0 if "[s]" not in k else 3.0) for k, v in b.profiles.items() if k not in ("I [A]", "P_Fe [W]")}
+    prof_a = dict(a.profiles)
+    prof_a["T_w [C]"] = 40 + 30 * np.sin(prof_a["t [s]"] * 9) ** 2
+    prof_b["T_w [C]"] = 90 + 2e-6 * prof_b["t [s]"]  # a y range with an offset text
+    prof_b["T_h [C]"] = 60 + 5 * prof_b["t [s]"]
+    env_b = replace(b.envelope, eta_map=np.asarray(b.envelope.eta_map) ** 3, motor="SH-00000001")
+    env_b_no_s1 = replace(env_b, continuous_torque_nm=None, peak_torque_nm=None)
+    curves_b = [
+        Curve("SH-1 + G", np.linspace(-3, 9, 40), 1e4 * np.linspace(1, 2, 40) ** 2, "x [mm]", "E [J]"),
+    ]
+    pa = a.continuous_plot
+    pb = ContinuousPlot(
+        objective="rms_torque",
+        alpha=pa.alpha * 2,
+        beta=np.linspace(0, 10, len(pa.beta)),  # a zero ratio: linear axis
+        value=np.asarray(pa.value) ** 1.5,
+        feasible=np.ones_like(np.asarray(pa.feasible), dtype=bool),
+        minima=[],
+        optimum=None,
+        catalog_points=[(0.5, 2.0), (1.5, 8.0)],
+        fits=pa.fits
+        + [Curve(f"fit {k} (polynomial {k})", pa.alpha, pa.alpha**k, "alpha [-]", "y [-]") for k in range(5)],
+        fit_points=pa.fit_points,
+    )
+    nine = [
+        *pa.fits,
+        *(Curve(f"c{k} (model {k})", pa.alpha, np.cos(k * pa.alpha), "alpha [-]", "c [-]") for k in range(7)),
+    ]
+    thermal_a = {"model": {"T_max_c": 155.0}, "ambient_temperature_c": 40.0}
+    ratings_a = {"M_n_nm": 6.0, "omega_n_rad_s": 300.0, "M_max_nm": 20.0, "omega_max_rad_s": 600.0}
+    sweep_b = [dict(e, feasible=e["feasible"] and k % 3 == 0) for k, e in enumerate(b.json["sweep"])]
+    trade_a, trade_b = _trade(40, 1), _trade(17, 2)
+    return {
+        "machine_bus": (
+            lambda: machine_figure(_machine(2, 1.0, True)),
+            lambda: machine_figure(_machine(3, 40.0, False)),
+        ),
+        "motion": (lambda: motion_figure(_motion("rad", 1.0), "feed"), lambda: motion_figure(_motion("m", 30.0), "z")),
+        "pareto": (lambda: pareto_figure(*trade_a), lambda: pareto_figure(*trade_b)),
+        "profiles": (lambda: figures.profiles_figure(prof_a), lambda: figures.profiles_figure(prof_b)),
+        "envelope": (
+            lambda: figures.envelope_figure(a.envelope, ratings_a),
+            lambda: figures.envelope_figure(env_b_no_s1, None),
+        ),
+        "thermal": (
+            lambda: figures.thermal_figure(prof_a, thermal_a),
+            lambda: figures.thermal_figure(prof_b, None),
+        ),
+        "candidates": (
+            lambda: figures.candidates_figure(a.json["sweep"], "objective [J]", a.json["best"]),
+            lambda: figures.candidates_figure(sweep_b, "M_rms [N m]", None, top=4),
+        ),
+        "efficiency": (lambda: figures.efficiency_figure(a.envelope), lambda: figures.efficiency_figure(env_b)),
+        "discrete": (
+            lambda: figures.discrete_figure(a.json["discrete"]),
+            lambda: figures.discrete_figure(b.json["discrete"]),
+        ),
+        "objective": (
+            lambda: figures.objective_figure(a.objective_curves),
+            lambda: figures.objective_figure(curves_b, "E [J]"),
+        ),
+        "continuous": (lambda: figures.continuous_figure(pa), lambda: figures.continuous_figure(pb, "M_rms [N m]")),
+        "fits": (  # 7 of 9 panels shown, then all 9 (hidden panels shown again), other points
+            lambda: figures.fits_figure(pb.fits, pb.fit_points),
+            lambda: figures.fits_figure(nine, pa.fit_points[::-1]),
+        ),
+    }
+
+
+DATASETS = _datasets()
+
+
+def _artists(fig) -> list[tuple]:
+    """What a figure holds, artist by artist (type, text or data), for the leak check."""
+    out = []
+    for ax in fig.axes:
+        out.append(("axes", ax.get_visible(), ax.get_title(), ax.get_xlabel(), ax.get_ylabel(), ax.get_xscale()))
+        for line in ax.get_lines():
+            out.append(("line", line.get_label(), np.asarray(line.get_xdata(), float).tobytes()))
+        out += [("collection", type(c).__name__) for c in ax.collections]
+        out += [("text", t.get_text()) for t in ax.texts]
+        out += [("patch", type(p).__name__) for p in ax.patches]
+        legend = ax.get_legend()
+        out.append(("legend", tuple(t.get_text() for t in legend.get_texts()) if legend else None))
+    out += [("figure text", t.get_text()) for t in fig.texts]
+    out += [("figure legend", tuple(t.get_text() for t in leg.get_texts())) for leg in fig.legends]
+    return out
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("kind", sorted(DATASETS))
+def test_reused_figure_draws_as_a_fresh_one(kind: str) -> None:
+    make_a, make_b = DATASETS[kind]
+    fresh_a, fresh_b = _png(make_a), _png(make_b)
+    assert fresh_a != fresh_b  # the datasets differ visibly
+    fresh_b_artists = _artists(make_b())
+    with figures.reused():
+        fig_a = make_a()
+        first = figures.figure_bytes(fig_a)
+        fig_b = make_b()
+        assert fig_b is fig_a  # the same figure, re-used
+        assert _artists(fig_b) == fresh_b_artists  # nothing of the first dataset left in it
+        second = figures.figure_bytes(fig_b)
+        again = figures.figure_bytes(make_a())
+    assert first == fresh_a
+    assert second == fresh_b
+    assert again == fresh_a
+
+
+def test_a_figure_not_yet_encoded_is_not_handed_out_again() -> None:
+    make_a, make_b = DATASETS["objective"]
+    with figures.reused():
+        fig_a = make_a()
+        fig_b = make_b()  # fig_a not yet passed to figure_bytes: still the caller's
+        assert fig_b is not fig_a
+        assert fig_a.axes[0].get_lines()[0].get_label() == make_axis().objective_curves[0].name
+        figures.figure_bytes(fig_b)
+        assert make_a() is fig_b  # the newer figure took the pool's place
+    assert make_a() is not fig_b  # outside reused(): always a new figure
+
+
+def _figure_assets(outcome) -> dict[str, bytes]:
+    _, assets = build_html(outcome)
+    return {k: v[0] for k, v in assets.items() if k.endswith(".png")}
+
+
+@pytest.mark.timeout(300)
+def test_second_axis_figures_equal_those_of_its_own_report_and_renders_repeat_bytewise() -> None:
+    first = make_axis("feed")
+    second = make_axis("lift", motors=[f"SH-{k:08d}" for k in range(4)], samples=900, with_map=False)
+    both = _figure_assets(make_outcome(axes=[first, second]))
+    alone = _figure_assets(make_outcome(axes=[second]))
+    kinds = [k.split("-", 1)[1].removesuffix(".png") for k in alone if k.startswith("axis1-")]
+    assert {"profiles", "candidates", "discrete", "objective", "continuous", "fits"} <= set(kinds)
+    for kind in kinds:
+        assert both[f"axis2-{kind}.png"] == alone[f"axis1-{kind}.png"], kind
+    again = _figure_assets(make_outcome(axes=[first, second]))
+    raster.clear_caches()
+    cold = _figure_assets(make_outcome(axes=[first, second]))
+    assert again == both
+    assert cold == both
