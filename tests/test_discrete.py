@@ -573,3 +573,33 @@ def test_peak_refinement_from_a_minimal_sample_set_reaches_the_same_optimum(monk
         lo, hi = (e.beta_min, e.beta_max) if e.feasible else (e.beta_rms / 100, e.beta_rms * 100)
         _, f_scan = brute_force(lambda b, m=m: objective_curve(load, m, "peak_torque", b), lo, hi)
         assert n.m_peak_nm <= f_scan * (1 + 1e-9)
+
+
+def test_energy_start_with_kept_grid_currents_is_the_plain_grid_start(make_inertia_load):
+    """``_energy_start`` (grid torques and currents computed once per motor) picks the start
+    ``_start`` picks on the exact cycle energy, from values equal bit for bit, for the motor and
+    the total energy (the second call re-uses the first one's grid)."""
+    load = energy_load(make_inertia_load)
+    settings = Settings()
+    checked = 0
+    for m in energy_motors():
+        case = dm._Case(motor=m, index=0)
+        dm._prepare(case, load, settings)
+        if not case.feasible:
+            continue
+        for with_inverter in (False, True):
+            cm, _ = dm.current_model(m, "quadratic", with_inverter)
+            guesses = [np.nan if not with_inverter else 1.01 * case.mom.beta_star, 0.97 * case.mom.beta_star, 2.0]
+            plain = dm._start(dm._energy_function(load, case, cm), case.lo, case.hi, guesses)
+            kept = dm._energy_start(load, case, cm, case.lo, case.hi, guesses)
+            assert kept == plain
+            grid = dm._log_grid(case.lo, case.hi)
+            cand = np.concatenate([grid, np.clip([g for g in guesses if np.isfinite(g)], case.lo, case.hi)])
+            _, _, M, current = case.grid_current
+            expected = dm._energy_function(load, case, cm)(cand)
+            M_all = np.concatenate([M, case.parts.at(cand[grid.size :].reshape(-1, 1))])
+            I_all = np.concatenate([current, dm.current_from_torque(M_all[grid.size :], cm.k_t1, cm.k_t2)])
+            got = dm.cycle_energy(load, M_all, cand.reshape(-1, 1), cm, I_all)
+            np.testing.assert_array_equal(got, expected)
+            checked += 1
+    assert checked >= 20

@@ -224,7 +224,9 @@ def current_model(
     return cm, ""
 
 
-def cycle_energy(load: GearboxLoad, M: np.ndarray, beta: np.ndarray | float, cm: CurrentModel) -> np.ndarray:
+def cycle_energy(
+    load: GearboxLoad, M: np.ndarray, beta: np.ndarray | float, cm: CurrentModel, current: np.ndarray | None = None
+) -> np.ndarray:
     """Energy per cycle for motor torques M (candidates x samples) at gear ratios beta. [J]
 
     E = int (M omega_m + P_Cu + P_Fe [+ P_inv]) dt with omega_m = beta omega_l (eqs. 4.6-4.7):
@@ -232,10 +234,11 @@ def cycle_energy(load: GearboxLoad, M: np.ndarray, beta: np.ndarray | float, cm:
     function too; equal to the integral of ``power_components`` per sample, to rounding).
     Where |M| exceeds the saturation torque at some sample the energy is undefined and NaN
     is returned for that candidate (``electrical.losses.undefined_beyond_saturation``, the
-    policy stated there).
+    policy stated there). ``current``: ``current_from_torque(M, cm.k_t1, cm.k_t2)`` (eq. 3.20)
+    when the caller already has it (the same numbers, bit for bit).
     """
     inverter = (cm.k_i0, cm.k_i1, cm.k_i2) if cm.with_inverter else None
-    pc = geared_mean_power(M, beta, load.omega_l, cm.k_t1, cm.k_t2, cm.R_pp, cm.k_f1, cm.k_f2, inverter)
+    pc = geared_mean_power(M, beta, load.omega_l, cm.k_t1, cm.k_t2, cm.R_pp, cm.k_f1, cm.k_f2, inverter, current)
     energy = (pc.p_el_tot_w if cm.with_inverter else pc.p_el_w) * load.cycle_time_s  # eqs. 4.6-4.7
     return undefined_beyond_saturation(energy, np.max(np.abs(M), axis=-1), cm.m_sat_nm)
 

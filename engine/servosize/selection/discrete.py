@@ -44,7 +44,7 @@ from typing import Any, Literal, get_args
 
 import numpy as np
 
-from servosize.electrical import MotorModel, iron_loss_w
+from servosize.electrical import MotorModel, current_from_torque, iron_loss_w
 from servosize.electrical.losses import copper_coefficient_w_a2
 from servosize.mechanics.gearbox_load import GearboxLoad
 from servosize.numerics import cycle_integral, cycle_rms
@@ -209,6 +209,7 @@ class _Case:
     hi_artificial: bool = False
     values: dict[str, float | None] = field(default_factory=dict)
     sat_interval: tuple[tuple[float, float] | None] | None = None
+    grid_current: tuple[Any, np.ndarray, np.ndarray, np.ndarray] | None = None  # _energy_start's cache
     reports: list[DiscreteSolve] = field(default_factory=list)
     messages: list[str] = field(default_factory=list)
     unbounded: list[str] = field(default_factory=list)
@@ -583,7 +584,7 @@ def _solve_current_energy(
         lo, hi = interval
         if (lo, hi) != (c.lo, c.hi):
             c.messages.append(f"{objective}: range limited to {lo:.6g}..{hi:.6g} by the saturation torque")
-        start = _start(_energy_function(load, c, cm), lo, hi, guesses)
+        start = _energy_start(load, c, cm, lo, hi, guesses)
         scale = float(np.sqrt(c.mom.c2 * c.mom.a2) ** 0.5) or 1.0
         values = {
             "J_m": float(c.motor.J_m_kg_m2),
@@ -635,6 +636,32 @@ def _solve_current_energy(
             continue
         c.values[key_b] = beta
         c.values[key_e] = float(_energy_function(load, c, cm)(np.array([beta]))[0])
+
+
+def _energy_start(
+    load: GearboxLoad, case: _Case, cm: CurrentModel, lo: float, hi: float, guesses: Sequence[float]
+) -> float:
+    """``_start`` of the exact cycle energy, the grid's torques and currents (eq. 3.20) kept per motor.
+
+    The motor and the total energy of one motor share the interval, the grid and k_t1, k_t2,
+    so the (grid x samples) torque and current are computed once; the candidates' energies are
+    the numbers ``_start(_energy_function(...))`` computes, bit for bit (same arrays, same
+    shapes into ``cycle_energy``; tests/test_discrete.py).
+    """
+    key = (lo, hi, cm.k_t1, cm.k_t2)
+    if case.grid_current is None or case.grid_current[0] != key:
+        grid = _log_grid(lo, hi)
+        M = case.parts.at(grid.reshape(-1, 1))
+        case.grid_current = (key, grid, M, current_from_torque(M, cm.k_t1, cm.k_t2))
+    _, grid, M_grid, I_grid = case.grid_current
+    extra = np.clip([g for g in guesses if np.isfinite(g)], lo, hi)
+    cand = np.concatenate([grid, extra])
+    M_extra = case.parts.at(extra.reshape(-1, 1))
+    M = np.concatenate([M_grid, M_extra])
+    current = np.concatenate([I_grid, current_from_torque(M_extra, cm.k_t1, cm.k_t2)])
+    vals = cycle_energy(load, M, cand.reshape(-1, 1), cm, current)
+    vals = np.where(np.isfinite(vals), vals, np.inf)
+    return float(cand[int(np.argmin(vals))])
 
 
 def _energy_function(load: GearboxLoad, case: _Case, cm: CurrentModel) -> Any:
