@@ -132,7 +132,7 @@ def test_examples_cover_every_objective():
         assert seen == {o for o, _, _ in OPTIMA}, path.stem
 
 
-def test_default_route_is_fast_and_settings_choose():
+def test_default_route_is_fast_and_settings_choose(monkeypatch):
     from conftest import inertia_cycloidal_load
 
     load = inertia_cycloidal_load(1.247e-3, 2.0, 0.06, 0.12, 400)
@@ -146,6 +146,18 @@ def test_default_route_is_fast_and_settings_choose():
     assert "fast" not in {s.report.route for e in ipopt for s in e.solver}
     with pytest.raises(ValueError, match="unknown discrete solver 'newton'"):
         discrete_selection(load, motors, Settings(), method="newton")
+    # a run without a method: SERVOSIZE_DISCRETE_SOLVER, then the default
+    monkeypatch.setenv(dm.DISCRETE_SOLVER_ENV, "ipopt")
+    by_env = discrete_selection(load, motors, Settings())
+    assert "fast" not in {s.report.route for e in by_env for s in e.solver}
+    assert {s.report.route for e in discrete_selection(load, motors, Settings(), method="fast") for s in e.solver} == {
+        "fast"
+    }
+    monkeypatch.setenv(dm.DISCRETE_SOLVER_ENV, "brent")
+    with pytest.raises(ValueError, match=r"unknown discrete solver 'brent' \(SERVOSIZE_DISCRETE_SOLVER\)"):
+        discrete_selection(load, motors, Settings())
+    monkeypatch.setenv(dm.DISCRETE_SOLVER_ENV, "")
+    assert {s.report.route for e in discrete_selection(load, motors, Settings()) for s in e.solver} == {"fast"}
     assert assert_same_optima(default, ipopt, "inertia") >= 10
 
 

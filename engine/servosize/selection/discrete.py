@@ -37,6 +37,7 @@ The energies are signed cycle integrals (regenerated energy is credited, eqs. 4.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -74,6 +75,7 @@ __all__ = [  # the closed forms are re-exported: ``from servosize.selection.disc
     "CURVE_OBJECTIVES",
     "DEFAULT_DISCRETE_SOLVER",
     "DISCRETE_SOLVERS",
+    "DISCRETE_SOLVER_ENV",
     "WIDE_RANGE",
     "CurrentModel",
     "CurveObjective",
@@ -101,6 +103,9 @@ or ``"ipopt"``, the Pyomo formulations of ``selection.pyomo_discrete`` solved by
 ``"fast"`` is the default because issue 16 asks for the cheapest route that gives the same
 optimum to 1e-8 and the Ipopt route's per-load model set-up alone (NL write and CasADi
 expansion of the per-sample energy model, ~0.4 s) exceeds the method's 0.3 s budget."""
+
+DISCRETE_SOLVER_ENV = "SERVOSIZE_DISCRETE_SOLVER"
+"""Environment variable choosing the route of a run (``fast`` | ``ipopt``) when the caller does not."""
 
 WIDE_RANGE = 100.0
 """Half-width, as a factor around beta*_Mrms, of the search range of an infeasible motor."""
@@ -394,7 +399,8 @@ def discrete_selection(
         costs 10-50 times its solve (bench/RESULTS.md).
     method : {"fast", "ipopt"}, optional
         How the 1-D problems are solved (``DISCRETE_SOLVERS``); default the settings'
-        ``discrete_solver`` when it has one, else ``DEFAULT_DISCRETE_SOLVER``. ``"fast"``
+        ``discrete_solver`` when it has one, else the environment variable
+        ``SERVOSIZE_DISCRETE_SOLVER`` when set and not empty, else ``DEFAULT_DISCRETE_SOLVER``. ``"fast"``
         solves the same problems as the Pyomo formulations with ``selection.discrete_fast``
         and falls back to Ipopt for any problem it does not certify (``solver_options`` and
         ``joint`` apply to the Ipopt solves only).
@@ -409,9 +415,15 @@ def discrete_selection(
     ValueError
         An unknown ``method``.
     """
-    route = method or getattr(settings, "discrete_solver", None) or DEFAULT_DISCRETE_SOLVER
+    route, source = method, "method"
+    if route is None:
+        route, source = getattr(settings, "discrete_solver", None), "settings.discrete_solver"
+    if route is None:
+        route, source = os.environ.get(DISCRETE_SOLVER_ENV) or None, DISCRETE_SOLVER_ENV
+    if route is None:
+        route = DEFAULT_DISCRETE_SOLVER
     if route not in DISCRETE_SOLVERS:
-        raise ValueError(f"unknown discrete solver {route!r}; expected one of {', '.join(DISCRETE_SOLVERS)}")
+        raise ValueError(f"unknown discrete solver {route!r} ({source}); expected one of {', '.join(DISCRETE_SOLVERS)}")
     use_fast = route == "fast"
     backend = solver or get_solver()
     cases = [_Case(motor=m, index=i) for i, m in enumerate(motors)]
