@@ -86,20 +86,24 @@ def main() -> None:
     for env in envs:  # warm the OS file cache and pint's definition cache once (and fill a bytecode cache)
         for _, cmd in cases if cache else cases[:1]:
             _time(cmd, env)
-    print(f"{'command':45s} {'wall [s]':>9s} {'CPU [s]':>8s} {'RSS [MB]':>9s}   (median of {args.repeat})")
+    print(
+        f"{'command':45s} {'wall [s]':>9s} {'CPU [s]':>8s} {'RSS [MB]':>9s} {'CPU min':>8s}"
+        f"   (median of {args.repeat}; the minimum CPU is the least disturbed by a colleague's load)"
+    )
     for label, cmd in cases:
         runs: list[list[tuple[float, float, float]]] = [[] for _ in envs]
         for _ in range(args.repeat):
             for k, env in enumerate(envs):  # alternate: the same load on every tree
                 runs[k].append(_time(cmd, env))
-        cpus = []
+        cpus, mins = [], []
         for k, r in enumerate(runs):
             wall, cpu, rss = (statistics.median(x[i] for x in r) for i in range(3))
             cpus.append(cpu)
+            mins.append(min(x[1] for x in r))
             tag = "" if len(envs) == 1 else f" [{'AB'[k] if len(envs) == 2 else k + 1}]"
-            print(f"{label + tag:45s} {wall:9.2f} {cpu:8.2f} {rss:9.0f}")
-        if len(envs) == 2 and cpus[0] > 0:
-            print(f"{'  CPU B / A':45s} {'':9s} {cpus[1] / cpus[0]:8.2f}")
+            print(f"{label + tag:45s} {wall:9.2f} {cpu:8.2f} {rss:9.0f} {mins[-1]:8.2f}")
+        if len(envs) == 2 and cpus[0] > 0 and mins[0] > 0:
+            print(f"{'  CPU B / A':45s} {'':9s} {cpus[1] / cpus[0]:8.2f} {'':9s} {mins[1] / mins[0]:8.2f}")
     print(f"load average after {os.getloadavg()[0]:.2f}")
     shutil.rmtree(out, ignore_errors=True)
     if cache:
