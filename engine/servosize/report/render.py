@@ -462,6 +462,7 @@ def _axis_view(
             }
             for e in discrete
         ],
+        "discrete_listing": None,
         "sweep_count": len(sweep),
         "sweep_feasible": sum(1 for e in sweep if e.get("feasible")),
         "ranking": _ranking(sweep, ranking_limit, objective),
@@ -469,6 +470,12 @@ def _axis_view(
         "thermal": None,
         "figures": {},
     }
+    if view["discrete"]:
+        view["discrete_listing"] = sections.listing(
+            view["discrete_headers"],
+            [[d["motor"] + (" *" if d["skipped"] else ""), d["feasible"], *d["cells"]] for d in view["discrete"]],
+            numeric=[False, False] + [True] * (len(DISCRETE_KEYS) - 2),
+        )
     if best is not None:
         view["best"] = {
             "motor": _text(best.get("motor")),
@@ -739,16 +746,20 @@ def _residual_tables(rows: Any) -> list[dict[str, Any]]:
         if kind not in tables:
             continue
         t = tables[kind]
-        out.append(
-            {
-                "title": "Motors over alpha" if kind == "motor" else "Gearboxes over beta",
-                "headers": [f"{p} ({t['families'][p]})" for p in t["params"]],
-                "rows": [
-                    {"name": name, "cells": [cells.get(p, "") for p in t["params"]]}
-                    for name, cells in t["rows"].items()
-                ],
-            }
+        table = {
+            "title": "Motors over alpha" if kind == "motor" else "Gearboxes over beta",
+            "headers": [f"{p} ({t['families'][p]})" for p in t["params"]],
+            "rows": [
+                {"name": name, "cells": [cells.get(p, "") for p in t["params"]]} for name, cells in t["rows"].items()
+            ],
+        }
+        # as a listing, the header "k_t1 (exp_polynomial)" takes two lines: parameter over family
+        table["listing"] = sections.listing(
+            ["Entry", *(f"{p} [{t['families'][p]}]" for p in t["params"])],
+            [[r["name"], *r["cells"]] for r in table["rows"]],
+            numeric=[False] + [True] * len(t["params"]),
         )
+        out.append(table)
     return out
 
 

@@ -8,6 +8,7 @@ report (``UNITS_NOTE``): SI, except speeds in rpm; margins in percent of the lim
 from __future__ import annotations
 
 import math
+import unicodedata
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -18,6 +19,7 @@ __all__ = [
     "UNITS_NOTE",
     "assumptions_view",
     "checks_rows",
+    "listing",
     "machine_summary",
     "quantity",
     "selection_view",
@@ -338,4 +340,105 @@ def machine_summary(axes: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return {
         "columns": [CHECK_LABELS.get(n, (n.replace("_", " "),))[0] for n in columns],
         "rows": [{"axis": a, "margins": [m.get(n, "\u2013") for n in columns]} for a, m in per_axis],
+    }
+
+
+# ----------------------------------------------------------------------------- compact listings
+LISTING_FONT = "DejaVu Sans Mono"
+"""The listings' font: every glyph it has is 1233/2048 em wide (checked in tests/test_report_listing.py)."""
+MONO_EM = 1233 / 2048
+"""Advance of one DejaVu Sans Mono character, in em."""
+LISTING_WIDTH_PT = 174 / 25.4 * 72
+"""Line width a listing may fill: A4 (210 mm) less the page margins (2 x 16 mm) and the cell padding [pt]."""
+LISTING_PT = (5.5, 7.0)
+"""Smallest and largest font size of a listing [pt] (7 pt as the report's small tables)."""
+_GAP = "  "
+_EXTRA_SAFE = frozenset("\u2013\u2264\u2265\u00b7\u00d7\u00b1\u00b0\u2212")
+
+
+def _mono_safe(text: str) -> bool:
+    """Every character of ``text`` is one DejaVu Sans Mono cell wide and left to right.
+
+    Printable ASCII, Latin-1, Latin Extended-A, the Greek letters and a few signs (en dash, <=, >=,
+    middle dot, times, plus-minus, degree, minus) are in DejaVu Sans Mono and one column wide.
+    Anything else (another script that falls back to a proportional font, wide East Asian
+    characters, combining marks, format characters such as the soft hyphen, right-to-left letters,
+    controls) would misalign the columns.
+    """
+    for ch in text:
+        o = ord(ch)
+        if 0x20 <= o < 0x7F or 0xA0 <= o < 0x180 or 0x391 <= o <= 0x3C9 or ch in _EXTRA_SAFE:
+            if unicodedata.category(ch) in ("Mn", "Me", "Cf", "Cn") or unicodedata.bidirectional(ch) in ("R", "AL"):
+                return False
+            continue
+        return False
+    return True
+
+
+def listing(
+    headers: Sequence[str],
+    rows: Sequence[Sequence[str]],
+    *,
+    numeric: Sequence[bool],
+    row_css: Sequence[str] | None = None,
+) -> dict[str, Any] | None:
+    """A long table as a compact listing: one line of aligned monospaced columns per row.
+
+    The report's exhaustive lists (one row per catalog entry) cost WeasyPrint about 0.7 ms of
+    CPU per table cell (a box each, its style, min/max widths, line breaking, borders); as one
+    text line per row they cost about a tenth (issue 16). Columns are padded with spaces to
+    their widest entry (numbers right-aligned, text left-aligned), two spaces apart. A header
+    ``name [unit]`` takes two lines, name above unit. The font size is the largest in
+    ``LISTING_PT`` at which the widest line fits ``LISTING_WIDTH_PT``.
+
+    Parameters
+    ----------
+    headers : sequence of str
+        Column headers, ``name [unit]`` or ``name``.
+    rows : sequence of sequence of str
+        Cell texts, formatted, one sequence per row (as long as ``headers``).
+    numeric : sequence of bool
+        Per column: right-aligned (True) or left-aligned.
+    row_css : sequence of str, optional
+        Extra CSS class of each row (``infeasible``...).
+
+    Returns
+    -------
+    dict or None
+        ``font_pt`` and ``width_pt`` (str), ``head`` (two header lines), ``rows`` (``text``,
+        ``css``); None when
+        a cell holds a character that would misalign the columns (see ``_mono_safe``) or a line
+        does not fit at the smallest size: the caller then shows the usual table.
+    """
+    names, units = [], []
+    for h in headers:
+        name, sep, unit = h.partition(" [")
+        names.append(name)
+        units.append(f"[{unit}" if sep else "")
+    cells = [[str(c) for c in r] for r in rows]
+    if any(len(r) != len(headers) for r in cells):
+        raise ValueError("every listing row needs one cell per header")
+    if not all(_mono_safe(t) for t in (*names, *units, *(c for r in cells for c in r))):
+        return None
+    widths = [max([len(names[j]), len(units[j]), *(len(r[j]) for r in cells)]) for j in range(len(headers))]
+    chars = sum(widths) + len(_GAP) * (len(widths) - 1)
+    size = min(LISTING_PT[1], LISTING_WIDTH_PT / (max(chars, 1) * MONO_EM))
+    if size < LISTING_PT[0]:
+        return None
+
+    def line(texts: Sequence[str]) -> str:
+        parts = [t.rjust(w) if num else t.ljust(w) for t, w, num in zip(texts, widths, numeric, strict=True)]
+        return _GAP.join(parts).rstrip()
+
+    css = list(row_css) if row_css is not None else [""] * len(cells)
+    size = math.floor(size * 10) / 10
+    return {
+        "font_pt": f"{size:.1f}",
+        # as wide as its lines and the cell padding (2 x 1 mm), and 1 pt to spare
+        "width_pt": f"{min(LISTING_WIDTH_PT + 2 / 25.4 * 72, chars * size * MONO_EM + 2 / 25.4 * 72 + 1):.1f}",
+        "head": [line(names), line(units)],
+        "rows": [
+            {"text": line(r), "css": (("odd" if k % 2 else "even") + (f" {c}" if c else ""))}
+            for k, (r, c) in enumerate(zip(cells, css, strict=True))
+        ],
     }
