@@ -6,7 +6,8 @@ process: the modules it pulls in are the ones a cold ``servosize run`` imports f
 is rendered once more than REPEATS times into a temporary folder, the first render (per-process set-up:
 fonts, templates, Matplotlib's font cache) shown apart; the page and image counts are read with
 poppler's ``pdfinfo`` and ``pdfimages``. Figures are wall and CPU seconds of ``render_report``; per axis
-is the whole report divided by the number of axes (the report also has its project pages).
+is the whole report divided by the number of axes (the report also has its project pages). The last
+line is the HTML -> PDF part alone (WeasyPrint's layout and write, CPU), on the same HTML each time.
 """
 
 from __future__ import annotations
@@ -82,7 +83,48 @@ def main() -> None:
         f"PDF {t.pdf_s:.2f} s"
     )
     print("  figures (wall): " + ", ".join(f"{k} {v:.3f}" for k, v in t.per_figure_s.items()))
+    _html_to_pdf_split(outcome, repeats)
     print(f"load average after {os.getloadavg()[0]:.2f}")
+
+
+def _html_to_pdf_split(outcome: object, repeats: int) -> None:
+    """CPU of the HTML -> PDF part alone, split as WeasyPrint does: ``render()`` and ``write_pdf()``.
+
+    The HTML and figures are built once; each repeat lays the same HTML out (parse, cascade,
+    boxes, layout: ``HTML.render``) and writes it (paint, fonts, images, PDF objects:
+    ``Document.write_pdf``) the way ``render._html_to_pdf`` does (GC paused, the PNG pass-through
+    of ``report.pdf_images`` where the tree has it). Median and min of ``repeats`` after one warm-up.
+    """
+    import contextlib
+    import io
+
+    from weasyprint import HTML
+
+    from servosize.report import render
+
+    try:
+        from servosize.report.pdf_images import png_passthrough
+    except ImportError:  # a tree from before the pass-through (bench of a "before" tree)
+        png_passthrough = contextlib.nullcontext
+    html, assets = render.build_html(outcome)
+    lay, write = [], []
+    for _ in range(repeats + 1):
+        with render._no_gc(), png_passthrough():
+            c0 = time.process_time()
+            doc = HTML(string=html, base_url=render.ASSET_SCHEME, url_fetcher=render.AssetFetcher(assets)).render(
+                font_config=render._font_config()
+            )
+            c1 = time.process_time()
+            doc.write_pdf(io.BytesIO())
+            c2 = time.process_time()
+        lay.append(c1 - c0)
+        write.append(c2 - c1)
+    lay, write = lay[1:], write[1:]
+    total = [a + b for a, b in zip(lay, write, strict=True)]
+    print(
+        f"HTML -> PDF over {repeats} (CPU, {len(doc.pages)} pages): median {statistics.median(total):.3f} s "
+        f"(layout {statistics.median(lay):.3f} + write {statistics.median(write):.3f}), min {min(total):.3f} s"
+    )
 
 
 if __name__ == "__main__":
