@@ -603,3 +603,62 @@ def test_energy_start_with_kept_grid_currents_is_the_plain_grid_start(make_inert
             np.testing.assert_array_equal(got, expected)
             checked += 1
     assert checked >= 20
+
+
+def _saturation_interval_by_grid(case, m_sat, start):
+    """``discrete._saturation_interval`` before the end-point shortcut (main 54b1827), verbatim in effect."""
+    lo, hi = case.lo, case.hi
+    limit = m_sat * (1.0 - dm._SAT_MARGIN)
+
+    def peak(b):
+        b = np.asarray(b, dtype=float).reshape(-1, 1)
+        return np.max(np.abs(case.parts.at(b)), axis=-1)
+
+    grid = dm._log_grid(lo, hi, 2 * dm._GRID)
+    ok = peak(grid) <= limit
+    if ok.all():
+        return lo, hi
+    if not ok.any():
+        return None
+    i0 = int(np.argmin(np.abs(np.log(grid) - np.log(start))))
+    if not ok[i0]:
+        i0 = int(np.flatnonzero(ok)[np.argmin(np.abs(np.flatnonzero(ok) - i0))])
+    i_lo = i0
+    while i_lo > 0 and ok[i_lo - 1]:
+        i_lo -= 1
+    i_hi = i0
+    while i_hi < grid.size - 1 and ok[i_hi + 1]:
+        i_hi += 1
+
+    def edge(inside, outside):
+        for _ in range(60):
+            mid = float(np.sqrt(inside * outside))
+            if peak(mid)[0] <= limit:
+                inside = mid
+            else:
+                outside = mid
+        return inside
+
+    a = grid[i_lo] if i_lo == 0 else edge(grid[i_lo], grid[i_lo - 1])
+    b = grid[i_hi] if i_hi == grid.size - 1 else edge(grid[i_hi], grid[i_hi + 1])
+    return float(a), float(b)
+
+
+def test_saturation_interval_end_point_shortcut_changes_nothing(make_inertia_load):
+    """max_t |M| over [lo, hi] sits at an end (each |M_k| is quasi-convex in beta): testing the two
+    ends first returns the interval the 192-point grid returns, for saturation torques below, inside
+    and above the range's peak torques."""
+    load = energy_load(make_inertia_load)
+    checked = {"whole": 0, "limited": 0, "none": 0}
+    for m in energy_motors()[::2]:
+        case = dm._Case(motor=m, index=0)
+        dm._prepare(case, load, Settings())
+        ends = [np.max(np.abs(case.parts.at(b))) for b in (case.lo, case.hi)]
+        middle = np.max(np.abs(case.parts.at(np.sqrt(case.lo * case.hi))))
+        start = float(np.sqrt(case.lo * case.hi))
+        for m_sat in (np.inf, 1.5 * max(ends), 0.5 * (middle + min(ends)), 0.5 * middle):
+            new = dm._saturation_interval(case, load, m_sat, start)
+            old = _saturation_interval_by_grid(case, m_sat, start) if np.isfinite(m_sat) else (case.lo, case.hi)
+            assert new == old, (m.name, m_sat)
+            checked["none" if new is None else "whole" if new == (case.lo, case.hi) else "limited"] += 1
+    assert min(checked.values()) >= 3, checked

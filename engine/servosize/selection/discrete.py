@@ -271,6 +271,10 @@ def _saturation_interval(case: _Case, load: GearboxLoad, m_sat: float, start: fl
         return np.max(np.abs(case.parts.at(b)), axis=-1)  # = ideal_torque, parts computed once
 
     grid = _log_grid(lo, hi, 2 * _GRID)
+    # every |M_k(beta)| = |beta c_k + a_k / beta| is quasi-convex in beta > 0 (discrete_fast), so
+    # max_t |M| over [lo, hi] is attained at an end: both ends below the limit = every grid point
+    if np.all(peak(grid[[0, -1]]) <= limit):
+        return lo, hi
     ok = peak(grid) <= limit
     if ok.all():
         return lo, hi
