@@ -15,6 +15,7 @@ figure draws on ``raster.ReportCanvas`` (text measured and rasterised once per p
 
 from __future__ import annotations
 
+import io
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -23,11 +24,13 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
+from PIL import Image
 
 from outcome_fixtures import make_axis, make_outcome
 from servosize.report import figures, raster
 from servosize.report.machine import machine_figure
 from servosize.report.motion_opt import motion_figure
+from servosize.report.pdf_images import png_idat
 from servosize.report.render import build_html
 from servosize.report.tradeoffs import pareto_figure
 from servosize.results import ContinuousPlot, Curve
@@ -273,3 +276,19 @@ def test_second_axis_figures_equal_those_of_its_own_report_and_renders_repeat_by
     cold = _figure_assets(make_outcome(axes=[first, second]))
     assert again == both
     assert cold == both
+
+
+def test_png_rgb_holds_the_canvas_pixels_and_resolution() -> None:
+    rng = np.random.default_rng(7)
+    rgba = np.full((37, 53, 4), 255, dtype=np.uint8)
+    rgba[..., :3] = rng.integers(0, 256, size=(37, 53, 3), dtype=np.uint8)
+    data = raster.png_rgb(rgba, 110)
+    with Image.open(io.BytesIO(data)) as im:
+        assert im.mode == "RGB" and im.size == (53, 37)
+        assert np.array_equal(np.asarray(im), rgba[..., :3])
+        assert im.info["dpi"] == pytest.approx((110, 110), abs=0.01)
+    assert png_idat(data) is not None  # embeddable in the PDF as it is
+    fig = DATASETS["objective"][0]()
+    png = figures.figure_bytes(fig)
+    with Image.open(io.BytesIO(png)) as im:  # a figure: opaque, the canvas' own size at 110 dpi
+        assert im.mode == "RGB" and im.size == (round(fig.get_figwidth() * 110), round(fig.get_figheight() * 110))

@@ -21,12 +21,11 @@ import numpy as np
 from matplotlib import rc_context, ticker
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from PIL import Image
 
 from servosize.quantities import RAD_S_TO_RPM
 from servosize.report import pool
 from servosize.report.pool import reused
-from servosize.report.raster import ReportCanvas
+from servosize.report.raster import ReportCanvas, png_rgb
 from servosize.results import ContinuousPlot, Curve, Envelope
 from servosize.units import split_header
 
@@ -206,10 +205,10 @@ def figure_bytes(fig: Figure, fmt: Literal["png", "svg"] = "png", dpi: int = 110
 
     PNG: drawn once on the Agg canvas (twice if a title had to be lifted above an offset text,
     see ``fixed_titles``) and saved as an opaque RGB image (the figures have a white
-    background, so dropping the alpha channel changes no pixel) with fast zlib compression.
-    WeasyPrint decodes and re-compresses every PNG it embeds, and splits an alpha channel into a
-    second, separately compressed soft-mask image, so RGB at ``compress_level`` 1 saves work twice
-    without changing the PDF's image data.
+    background, so dropping the alpha channel changes no pixel) with fast zlib compression
+    (``raster.png_rgb``: unfiltered rows, zlib level 1). An alpha channel would become a second,
+    separately compressed soft-mask image in the PDF; the RGB file's zlib stream goes into the PDF
+    as it is (``pdf_images``).
     """
     buf = io.BytesIO()
     if fmt == "png":
@@ -218,9 +217,7 @@ def figure_bytes(fig: Figure, fmt: Literal["png", "svg"] = "png", dpi: int = 110
         canvas.draw()
         if _lift_titles(fig, canvas.get_renderer()):
             canvas.draw()
-        rgba = canvas.buffer_rgba()
-        image = Image.frombuffer("RGBA", (rgba.shape[1], rgba.shape[0]), rgba, "raw", "RGBA", 0, 1)
-        image.convert("RGB").save(buf, format="PNG", compress_level=1, dpi=(dpi, dpi))
+        buf.write(png_rgb(canvas.buffer_rgba(), dpi))
     else:
         canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
         fig.set_dpi(dpi)

@@ -9,8 +9,9 @@ per kind and subplot grid, kept for the process. Handing one out again (``figure
   legends, texts (``suptitle``), lines, patches and images;
 - clears each of its Axes with ``Axes.clear`` (scales, limits, locators, formatters, labels,
   titles, legends and every data artist back to a fresh Axes') but keeps the Axes' existing tick
-  objects, re-clipped to the new background patch, instead of building new ones (``Axis.clear``
-  and the spines' default position would drop them: ``reset_ticks`` is a no-op meanwhile);
+  objects (``Axes.clear`` clips them to its new background patch) instead of building new ones
+  (``Axis.clear`` and the spines' default position would drop them: ``reset_ticks`` is a no-op
+  meanwhile);
 - restores each Axes' grid cell, anchor and visibility, and the figure's resolution (``figure_bytes``
   sets the PNG's; contour labels are placed in pixels before the draw), and sets size and margins.
 
@@ -99,14 +100,12 @@ def _recycle(e: _Entry, width_in: float, height_in: float, adjust: Mapping[str, 
         for axis in axes:  # Axis.clear and a spine's default position would drop the ticks: keep them
             axis.reset_ticks = _keep_ticks
         try:
-            ax.clear()
+            ax.clear()  # also clips every kept tick to the new background patch (Axis.set_clip_path)
             for spine in ax.spines.values():
                 spine.get_spine_transform()  # sets the default position now (resetting no ticks)
         finally:
             for axis in axes:
                 del axis.reset_ticks
-        for axis in axes:
-            axis.set_clip_path(ax.patch)  # the ticks' grid lines clip to the new background patch
         if getattr(ax, "_colorbars", None):
             ax._colorbars.clear()
         ax.set_subplotspec(cell)
