@@ -31,6 +31,7 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.font_manager import fontManager, get_font
+from PIL import Image
 
 __all__ = ["CachingRenderer", "ReportCanvas", "clear_caches", "png_rgb"]
 
@@ -190,11 +191,12 @@ def png_rgb(rgba: Any, dpi: float, level: int = 1) -> bytes:
     bytes
         The PNG file.
     """
-    a = np.asarray(rgba)
+    a = np.ascontiguousarray(rgba, dtype=np.uint8)
     h, w = a.shape[:2]
+    rgb = Image.frombuffer("RGBA", (w, h), a, "raw", "RGBA", 0, 1).convert("RGB").tobytes()  # 2x numpy's
     rows = np.empty((h, 3 * w + 1), dtype=np.uint8)
     rows[:, 0] = 0  # filter type: none
-    rows[:, 1:].reshape(h, w, 3)[...] = a[..., :3]
+    rows[:, 1:] = np.frombuffer(rgb, dtype=np.uint8).reshape(h, 3 * w)
     ppm = int(dpi / 0.0254 + 0.5)
     return b"".join(
         (
