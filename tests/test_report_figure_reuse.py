@@ -292,3 +292,28 @@ def test_png_rgb_holds_the_canvas_pixels_and_resolution() -> None:
     png = figures.figure_bytes(fig)
     with Image.open(io.BytesIO(png)) as im:  # a figure: opaque, the canvas' own size at 110 dpi
         assert im.mode == "RGB" and im.size == (round(fig.get_figwidth() * 110), round(fig.get_figheight() * 110))
+
+
+def test_fits_figure_is_drawn_once_per_catalog() -> None:
+    """The fits figure (catalog-only data) is kept by content: equal data, equal bytes, no redraw."""
+    plot = make_axis().continuous_plot
+    key = figures.fits_key(plot.fits, plot.fit_points)
+    assert key == figures.fits_key(list(plot.fits), list(plot.fit_points))  # by content, not identity
+    moved = replace(plot.fits[0], y=np.asarray(plot.fits[0].y) * (1 + 1e-15))
+    assert figures.fits_key([moved, *plot.fits[1:]], plot.fit_points) != key  # one ulp of one value
+    assert figures.fits_key(plot.fits, plot.fit_points[:1]) != key
+    fresh = _png(lambda: figures.fits_figure(plot.fits, plot.fit_points))
+    figures._MEMO.clear()
+    first = make_axis("feed")
+    second = make_axis("lift", motors=[f"SH-{k:08d}" for k in range(4)], samples=900)
+    both = _figure_assets(make_outcome(axes=[first, second]))  # the same catalog fits on both axes
+    assert both["axis1-fits.png"] == both["axis2-fits.png"] == fresh
+    assert len(figures._MEMO) == 1
+    calls = []
+    original = figures.fits_figure
+    try:
+        figures.fits_figure = lambda *a: calls.append(a) or original(*a)
+        assert _figure_assets(make_outcome(axes=[second]))["axis1-fits.png"] == fresh
+    finally:
+        figures.fits_figure = original
+    assert calls == []  # taken from the memo, not drawn

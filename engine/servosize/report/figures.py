@@ -12,11 +12,15 @@ building a new one (``pool``); the figure is then valid until it is encoded by
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any, Literal
 
+import matplotlib as mpl
 import numpy as np
 from matplotlib import rc_context, ticker
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -37,7 +41,10 @@ __all__ = [
     "envelope_figure",
     "figure_bytes",
     "fits_figure",
+    "fits_key",
     "fixed_titles",
+    "memo_get",
+    "memo_put",
     "objective_figure",
     "profiles_figure",
     "reused",
@@ -645,6 +652,53 @@ def fits_figure(fits: Sequence[Curve], points: Sequence[Curve]) -> Figure | None
             bbox_to_anchor=(0.5, 1.0),
         )
     return fig
+
+
+MEMO_SIZE = 8
+"""Encoded figures kept by ``memo_put`` (least recently used dropped first)."""
+
+_MEMO: OrderedDict[tuple, bytes] = OrderedDict()
+_MEMO_LOCK = threading.Lock()
+
+
+def fits_key(fits: Sequence[Curve], points: Sequence[Curve]) -> tuple:
+    """A key of everything ``fits_figure`` draws: the curves' names, labels and data, bit for bit.
+
+    The fits figure shows the catalog's parameter fits (chapter 5), the same for every axis and
+    workbook sized against the same catalog, so the report keeps its PNG (``memo_get`` /
+    ``memo_put``) under this key (with a digest of every ``rcParams`` value, then format and
+    resolution).
+    """
+    h = hashlib.blake2b(digest_size=20)
+    for group in (fits, points):
+        h.update(b"|group|%d" % len(group))
+        for c in group:
+            for text in (c.name, c.x_label, c.y_label):
+                h.update(b"|s|" + str(text).encode("utf-8", "surrogatepass"))
+            for a in (c.x, c.y):
+                arr = np.ascontiguousarray(_finite(a))
+                h.update(b"|a|" + str(arr.shape).encode() + arr.tobytes())
+    rc = sorted(dict.items(mpl.rcParams), key=lambda kv: kv[0])  # raw values: reading "backend" would resolve it
+    h.update(b"|rc|" + repr(rc).encode("utf-8", "backslashreplace"))
+    return ("fits", h.hexdigest())
+
+
+def memo_get(key: tuple) -> bytes | None:
+    """The encoded figure kept under ``key``, or None."""
+    with _MEMO_LOCK:
+        data = _MEMO.get(key)
+        if data is not None:
+            _MEMO.move_to_end(key)
+        return data
+
+
+def memo_put(key: tuple, data: bytes) -> None:
+    """Keep ``data`` under ``key`` (at most ``MEMO_SIZE`` figures)."""
+    with _MEMO_LOCK:
+        _MEMO[key] = data
+        _MEMO.move_to_end(key)
+        while len(_MEMO) > MEMO_SIZE:
+            _MEMO.popitem(last=False)
 
 
 def objective_figure(curves: Sequence[Curve], y_label: str = "objective") -> Figure | None:

@@ -199,13 +199,19 @@ class _Figures:
         self.fmt, self.dpi, self.timings = fmt, dpi, timings
         self.assets: dict[str, tuple[bytes, str]] = {}
 
-    def add(self, name: str, make: Callable[[], Any], caption: str) -> dict[str, str] | None:
+    def add(self, name: str, make: Callable[[], Any], caption: str, memo: tuple | None = None) -> dict[str, str] | None:
+        """Draw ``make()`` (None: no figure); ``memo``: a content key to take the encoded figure from."""
         t0 = time.perf_counter()
-        with figures.fixed_titles(), figures.reused():
-            fig = make()
-        if fig is None:
-            return None
-        data = figures.figure_bytes(fig, self.fmt, self.dpi)
+        memo = None if memo is None else (*memo, self.fmt, self.dpi)
+        data = None if memo is None else figures.memo_get(memo)
+        if data is None:
+            with figures.fixed_titles(), figures.reused():
+                fig = make()
+            if fig is None:
+                return None
+            data = figures.figure_bytes(fig, self.fmt, self.dpi)
+            if memo is not None:
+                figures.memo_put(memo, data)
         key = f"{name}.{self.fmt}"
         self.assets[key] = (data, _MIME[self.fmt])
         dt = time.perf_counter() - t0
@@ -585,6 +591,7 @@ def _axis_view(
         f"{p}-fits",
         lambda: figures.fits_figure(plot.fits, plot.fit_points) if plot else None,
         "Catalog parameter fits over the size index against the catalog values (figs. 5.1, 5.3).",
+        memo=figures.fits_key(plot.fits, plot.fit_points) if plot else None,
     )
     return view
 
