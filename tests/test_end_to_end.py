@@ -1,7 +1,8 @@
 """End to end (issue 6): intake workbooks through the real ``servosize`` CLI and ``run_workbook``.
 
-Every example of ``workbooks/`` runs once per session (module fixture, two at a time) and
-its outputs are shared by the tests below:
+Every example of ``workbooks/`` runs once per pytest run (session fixture, two at a time, shared with
+test_end_to_end_print.py across xdist workers by tests/shared_runs.py) and its outputs are shared by the
+tests below:
 
 - the files of shared/spec/results.md appear, nothing else (no errors.json, no temp files);
 - real clients: LibreOffice re-saves each results workbook (fresh profile), openpyxl re-reads
@@ -42,6 +43,7 @@ from corpus.build import (
     with_billion_laughs,
     write_book,
 )
+from shared_runs import once_per_run
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "workbooks").glob("*.xlsx"))
@@ -212,25 +214,41 @@ def _sheet_columns(path: Path, sheet: str) -> dict[str, np.ndarray]:
     return _columns(_sheet_rows(path, sheet))
 
 
-@pytest.fixture(scope="module")
-def example_runs(tmp_path_factory) -> dict[str, ExampleRun]:
-    """``servosize run`` on every example into one folder, two processes at a time (2 cores)."""
-    out = tmp_path_factory.mktemp("examples-out")
-    tmp = tmp_path_factory.mktemp("examples-tmp")
+def _run_examples(folder: Path) -> list[dict]:
+    """``servosize run`` on every example into ``folder/out``, two processes at a time (2 cores)."""
+    out, tmp = folder / "out", folder / "tmp"
 
-    def one(path: Path) -> ExampleRun:
+    def one(path: Path) -> dict:
         run = _run(path, out, tmp / path.stem)
-        stem = path.stem
+        return {
+            "name": path.stem,
+            "args": list(run.args),
+            "returncode": run.returncode,
+            "stdout": run.stdout,
+            "stderr": run.stderr,
+            "out_dir": str(run.out_dir),
+            "tmp_dir": str(run.tmp_dir),
+        }
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return list(pool.map(one, EXAMPLES))
+
+
+@pytest.fixture(scope="session")
+def example_runs(tmp_path_factory) -> dict[str, ExampleRun]:
+    """Every example through ``servosize run`` once per pytest run: this file and test_end_to_end_print.py
+    (the other xdist worker) read the same outputs (tests/shared_runs.py); no test writes into them."""
+    runs = {}
+    for r in once_per_run(tmp_path_factory, "example-runs", _run_examples):
+        out, stem = Path(r["out_dir"]), r["name"]
+        cli = CliRun(tuple(r["args"]), r["returncode"], r["stdout"], r["stderr"], out, Path(r["tmp_dir"]))
         paths = {
             "xlsx": out / f"{stem}.results.xlsx",
             "pdf": out / f"{stem}.report.pdf",
             "json": out / f"{stem}.results.json",
         }
-        return ExampleRun(path.stem, run, paths)
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        runs = list(pool.map(one, EXAMPLES))
-    return {r.name: r for r in runs}
+        runs[stem] = ExampleRun(stem, cli, paths)
+    return runs
 
 
 @pytest.fixture(scope="module")

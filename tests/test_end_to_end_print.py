@@ -1,13 +1,14 @@
 """End to end, the long runs apart from test_end_to_end.py (so that pytest-xdist's ``--dist loadfile``
 puts them on the other worker): every results workbook printed through LibreOffice headless (issue 11) and
-``servosize demo`` (issue 6). Helpers and the example fixture are test_end_to_end's (the examples run once more
-here, in this file's worker).
+``servosize demo`` (issue 6). Helpers and the example fixture are test_end_to_end's (the examples run once per
+pytest run: the first worker to need them runs them, the other reads the same outputs, tests/shared_runs.py).
 """
 
 from __future__ import annotations
 
 import json
 import re
+from pathlib import Path
 
 import pytest
 from openpyxl import load_workbook
@@ -40,14 +41,23 @@ def test_demo_writes_every_example(tmp_path):
 
 
 # --------------------------------------------------------------------------- printing (issue 11)
+@pytest.fixture(scope="module")
+def printed_pdfs(example_runs, tmp_path_factory) -> dict[str, Path]:  # noqa: F811 (the fixture)
+    """Every example's results workbook printed to PDF by ONE headless LibreOffice process (fresh profile):
+    each file is opened, printed and closed on its own, as a process per file would; the start-up is paid
+    once. Keyed by the workbook's file name."""
+    from corpus.libreoffice import convert_many_with_libreoffice
+
+    sources = [r.paths["xlsx"] for r in example_runs.values() if r.paths["xlsx"].is_file()]
+    return convert_many_with_libreoffice(sources, tmp_path_factory.mktemp("lo-pdf"), fmt="pdf", timeout=1200)
+
+
 @pytest.mark.realclient
-@pytest.mark.timeout(600)
+@pytest.mark.timeout(1500)  # the first test's set-up prints all six workbooks (a hang guard, not a duration check)
 @_by_example
-def test_results_workbook_prints_through_libreoffice(example, tmp_path):  # noqa: F811 (the fixture)
+def test_results_workbook_prints_through_libreoffice(example, printed_pdfs):  # noqa: F811 (the fixture)
     """Every results workbook opens in LibreOffice headless and converts to PDF; each sheet prints
     one page wide with its header row repeated; the Summary fits its page(s), nothing clipped."""
-    from corpus.libreoffice import convert_with_libreoffice
-
     xlsx = example.paths["xlsx"]
     wb = load_workbook(xlsx)
     for ws in wb.worksheets:  # page setup read back with openpyxl
@@ -75,7 +85,7 @@ def test_results_workbook_prints_through_libreoffice(example, tmp_path):  # noqa
         if h.endswith("margin [%]") and second[k].value is not None:
             assert second[k].number_format == '0.0" %"', h
 
-    pdf = convert_with_libreoffice(xlsx, tmp_path / "lo", fmt="pdf")
+    pdf = printed_pdfs[xlsx.name]
     pages = _tool("pdftotext", "-layout", "-enc", "UTF-8", str(pdf), "-").stdout.split("\f")
     pages = [p for p in pages if p.strip()]
     assert pages, "LibreOffice wrote an empty PDF"

@@ -94,11 +94,13 @@ def test_multi_axis_machine():
 
 @pytest.mark.realclient
 def test_examples_survive_a_libreoffice_round_trip(tmp_path):
-    from corpus.libreoffice import convert_with_libreoffice
+    from corpus.libreoffice import convert_many_with_libreoffice
 
-    for name in ("multi-axis-machine.xlsx", "crank-slider-press.xlsx"):
+    names = ("multi-axis-machine.xlsx", "crank-slider-press.xlsx")
+    converted = convert_many_with_libreoffice([WORKBOOKS / n for n in names], tmp_path / "lo")  # one process
+    for name in names:
         original = read_workbook(WORKBOOKS / name)
-        saved = read_workbook(convert_with_libreoffice(WORKBOOKS / name, tmp_path / name))
+        saved = read_workbook(converted[name])
         assert [a.name for a in saved.axes] == [a.name for a in original.axes]
         for a, b in zip(saved.axes, original.axes, strict=True):
             assert a.segments == b.segments and a.blocks == b.blocks and a.loads == b.loads
