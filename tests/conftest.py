@@ -1,6 +1,9 @@
-"""Shared test fixtures."""
+"""Shared test fixtures, and the order in which pytest-xdist hands the test files to its workers."""
 
 from __future__ import annotations
+
+import os
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -31,3 +34,42 @@ def inertia_cycloidal_load(J_L: float, stroke_rad: float, t_rise: float, t_c: fl
 def make_inertia_load():
     """Factory fixture for ``inertia_cycloidal_load``."""
     return inertia_cycloidal_load
+
+
+# --------------------------------------------------------------------------- xdist: longest files first (issue 17)
+LONGEST_FIRST = (  # measured with --durations (bench/RESULTS.md, issue 17), longest first
+    "test_end_to_end_print.py",  # the LibreOffice prints of every example, servosize demo
+    "test_end_to_end.py",  # every example through the CLI (shared with the file above), corpus, LibreOffice
+    "test_batch_kill9.py",  # 20 kills of a batch driver: mostly waiting, so it overlaps the other worker
+    "test_motion_opt.py",
+    "test_import_graph.py",
+    "test_batch.py",
+    "test_forward_inverse_examples.py",
+    "test_report.py",
+    "test_results_writer.py",
+    "test_batch_e2e.py",
+    "test_machine_outputs.py",
+    "test_report_pdf.py",
+    "test_batch_dask.py",
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under pytest-xdist (``--dist loadfile --no-loadscope-reorder``, pyproject.toml): the files of
+    ``LONGEST_FIRST`` first, in that order, then the others by number of tests as xdist orders them by
+    default. A worker takes the next file when it is nearly done, so the long files no longer come last
+    (longest-processing-time-first scheduling); each file's tests keep their order. Every worker sorts
+    the same collection the same way (xdist checks that the collections agree). Without xdist: unchanged."""
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        return
+    files = [item.path.name for item in items]
+    count = Counter(files)
+    first = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    order = {name: i for i, name in enumerate(dict.fromkeys(files))}
+
+    def key(pair: tuple[int, pytest.Item]) -> tuple[int, int, int, int]:
+        i, item = pair
+        name = item.path.name
+        return (first.get(name, len(first)), -count[name], order[name], i)
+
+    items[:] = [item for _, item in sorted(enumerate(items), key=key)]
