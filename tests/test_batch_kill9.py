@@ -7,7 +7,9 @@ results.xlsx come from one sizing); every ledger row the next batch would keep a
 holds the result of the bytes the workbook has now. Workbooks are rewritten between runs and
 during runs, so "the bytes it had" is tested, not assumed. A last, uninterrupted batch then
 leaves every workbook sized with its current bytes. One workbook takes 25 s, so that most
-kills find a worker busy: it must die within ``GONE_WITHIN_S`` of the driver, not when it is done.
+kills find a worker busy: it must die within ``GONE_WITHIN_S`` of the driver, not when it is done;
+before the last batch it is edited into a quick one (new bytes, so that batch sizes it with them
+and does not wait 25 s for a sleep that only the kills need).
 
 The sizer is ``test_batch_helpers.tiny_sizer`` (results.json holds the inertia it read,
 results.xlsx twice that value). Kill times are random but seeded (reproducible).
@@ -38,11 +40,13 @@ SLOW = "a-slow.xlsx"  # sized first, takes 25 s: most kills find its worker runn
 GONE_WITHIN_S = 10.0
 
 
-def write_book(intake: Path, name: str, inertia: float) -> None:
-    """Replace a workbook atomically (as a save from Excel or a copy by rename does)."""
+def write_book(intake: Path, name: str, inertia: float, seconds: float | None = None) -> None:
+    """Replace a workbook atomically (as a save from Excel or a copy by rename does); ``SLOW`` takes 25 s
+    to size unless ``seconds`` says otherwise, the others 0.15 s."""
     tmp_dir = intake.parent / "drafts"
     tmp_dir.mkdir(exist_ok=True)
-    seconds = 25.0 if name == SLOW else 0.15
+    if seconds is None:
+        seconds = 25.0 if name == SLOW else 0.15
     tmp = make_workbook(tmp_dir / name, inertia=inertia, action="sleep", seconds=seconds)
     os.replace(tmp, intake / name)
 
@@ -115,6 +119,10 @@ def test_kill_9_of_the_driver_at_random_points(tmp_path: Path) -> None:
             alive = wait_until_gone(marker, GONE_WITHIN_S)  # the slow worker would live on for 25 s
             assert alive == [], f"run {run} (killed after {kill_at:.2f} s): processes of the batch alive: {alive}"
             check_after_kill(intake, out, inertia)
+        # the slow workbook, never sized whole (every kill came before its 25 s), is edited into a quick one
+        # before the last batch: new bytes that batch must size (its 25 s sleep served the kills only)
+        inertia[SLOW] = round(inertia[SLOW] + 0.5, 1)
+        write_book(intake, SLOW, inertia[SLOW], seconds=0.15)
         final = run_batch(intake, out, BatchOptions(workers=2, timeout_s=60.0), sizer=tiny_sizer)
     finally:
         for m in markers:
