@@ -343,3 +343,15 @@ def test_objective_curve_agrees_with_the_fast_peak():
     load, motors = energy_load(inertia_cycloidal_load), energy_motors()
     for m, e in zip(motors, discrete_selection(load, motors, Settings()), strict=True):
         assert float(objective_curve(load, m, "peak_torque", np.array([e.beta_peak]))[0]) == e.m_peak_nm
+
+
+def test_newton_reports_problems_it_did_not_converge():
+    """f' not finite (e.g. an energy evaluated past saturation): not converged, so not certified."""
+
+    def deriv(x):
+        g = np.where(np.arange(x.size) == 0, x - 2.0, np.nan)
+        return g, np.ones_like(x)
+
+    x, _it, converged = fast._newton(deriv, np.array([1.0, 1.0]), np.array([0.5, 0.5]), np.array([4.0, 4.0]))
+    assert converged.tolist() == [True, False]
+    assert x[0] == 2.0

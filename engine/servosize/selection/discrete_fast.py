@@ -81,8 +81,11 @@ class FastResult:
     on_bound: int
 
 
-def _newton(deriv, x, a, b) -> tuple[np.ndarray, int]:
+def _newton(deriv, x, a, b) -> tuple[np.ndarray, int, np.ndarray]:
     """Safeguarded Newton on f' = 0 per problem, f'(a) < 0 < f'(b) (Numerical Recipes' rtsafe).
+
+    Returns the roots, the iterations and which problems converged (False where f' or f'' was
+    not finite or the iteration limit was reached: the caller hands those to Ipopt).
 
     ``deriv(x) -> (f', f'')`` for all problems at once. A Newton step that leaves the bracket or
     does not halve the step before last is replaced by bisection, so the bracket always holds a
@@ -92,9 +95,12 @@ def _newton(deriv, x, a, b) -> tuple[np.ndarray, int]:
     dx_old = b - a
     dx = dx_old.copy()
     done = ~(b > a)
+    bad = np.zeros(x.shape, dtype=bool)
     it = 0
     for it in range(1, _MAX_ITER + 1):  # noqa: B007 (it is the count reported)
         g, h = deriv(x)
+        bad |= ~done & ~(np.isfinite(g) & np.isfinite(h))
+        done |= bad
         a = np.where(g < 0.0, x, a)
         b = np.where(g > 0.0, x, b)
         done |= g == 0.0
@@ -111,7 +117,7 @@ def _newton(deriv, x, a, b) -> tuple[np.ndarray, int]:
         done |= (dx <= _RTOL * x) | (b - a <= 2.0 * _RTOL * x)
         if done.all():
             break
-    return x, it
+    return x, it, done & ~bad & np.isfinite(x)
 
 
 # --------------------------------------------------------------------------- moment problems
@@ -148,7 +154,8 @@ def minimise_moments(
     x0 = np.where(np.isfinite(start), start, np.sqrt(lo_ * hi_))
     x0 = np.clip(x0, lo_, hi_)
     inner = ~(at_lo | at_hi)
-    x, it = _newton(deriv, x0, np.where(inner, lo_, x0), np.where(inner, hi_, x0))
+    x, it, converged = _newton(deriv, x0, np.where(inner, lo_, x0), np.where(inner, hi_, x0))
+    ok &= converged | ~inner
     beta = np.where(at_lo, lo_, np.where(at_hi, hi_, x))
     beta = np.where(ok, beta, np.nan)
     f = w * beta**2 + q * beta + s + u / beta**2
@@ -300,7 +307,8 @@ def minimise_energy(
     inner = np.isnan(beta) & ok
     x0 = np.where(inner, np.clip(start, a, b), 1.0)
     aa, bb = np.where(inner, a, 1.0), np.where(inner, b, 1.0)
-    x, it = _newton(deriv, x0, aa, bb)
+    x, it, converged = _newton(deriv, x0, aa, bb)
+    ok &= converged | ~inner
     beta = np.where(inner, x, beta)
     beta = np.where(ok, beta, np.nan)
     f = energy_objective(d, np.where(ok, beta, 1.0))
