@@ -265,8 +265,19 @@ def main() -> None:
             f"Python {platform.python_version()}, numpy {numpy.__version__}. `bench/bench_batch.py`: "
             f"{args.count} copies of `{args.source.name}` (one axis), real `run_workbook`, fresh OUT_DIR per run.\n"
         )
-        with open(ROOT / "bench" / "RESULTS.md", "a") as fh:
-            fh.write(head + "".join(f"- {line}\n" for line in lines))
+        append_results(head + "".join(f"- {line}\n" for line in lines))
+
+
+def append_results(text: str) -> None:
+    """Add ``text`` to bench/RESULTS.md above the section ``make bench`` regenerates (at the end without one)."""
+    path = ROOT / "bench" / "RESULTS.md"
+    doc = path.read_text()
+    marker = "<!-- make bench: begin"
+    at = doc.find(marker)
+    if at < 0:
+        path.write_text(doc + text)
+    else:
+        path.write_text(doc[:at].rstrip("\n") + "\n" + text + "\n" + doc[at:])
 
 
 if __name__ == "__main__":

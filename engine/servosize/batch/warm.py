@@ -48,9 +48,17 @@ LIBRARIES = (
     "jinja2",
     "matplotlib.figure",
     "matplotlib.backends.backend_agg",
+    "contourpy",
     "weasyprint",
+    "encodings.ascii",
+    "encodings.cp437",
+    "encodings.utf_8_sig",
 )
 """Third-party modules the engine imports inside functions (on first use), imported here when installed.
+
+Checked by sizing the examples with their reports after this module: contourpy (Matplotlib's
+contours, the efficiency maps) and three codecs (zip names, CSV catalogs) were the only
+modules a first workbook still imported.
 
 pandas is left out: a sizing no longer loads it (the sweep table builds its DataFrame only on access)."""
 
