@@ -152,6 +152,16 @@ def accounting(name: str) -> str:
         f"{ACCOUNT['finish_wall'] / n * 1000:.1f} ms wall)",
         f"tail {tail:.2f} worker-s idle at the end",
     ]
+    # shares of the W cores x batch wall time: what the workers got, and what the batch itself cost them
+    span = w * (ACCOUNT["t1"] - ACCOUNT["t0"])
+    got = sum(o.cpu_s for o, _ in done) / span
+    lost = (wait, tail, ACCOUNT["driver_cpu"])
+    parts.append(
+        f"of {w} core(s) x {ACCOUNT['t1'] - ACCOUNT['t0']:.1f} s the workers used {100 * got:.1f} % as CPU; "
+        f"the batch's own losses: waits {100 * lost[0] / span:.1f} %, tail {100 * lost[1] / span:.1f} %, "
+        f"driver CPU {100 * lost[2] / span:.1f} % (sum {100 * sum(lost) / span:.1f} %; the rest is other processes "
+        f"and I/O)"
+    )
     return "; ".join(parts)
 
 
