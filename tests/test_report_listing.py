@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from outcome_fixtures import make_axis, make_outcome
-from servosize.report import sections
+from servosize.report import render, sections
 from servosize.report.render import DISCRETE_KEYS, build_html, fmt, render_report
 from servosize.report.sections import LISTING_PT, LISTING_WIDTH_PT, MONO_EM, listing
 
@@ -140,3 +140,63 @@ def test_listing_text_in_the_pdf(tmp_path: Path) -> None:
     lines = [" ".join(ln.split()) for ln in text.splitlines()]
     for d in outcome.axes[0].json["discrete"]:
         assert " ".join(_cells(d)) in lines, d["motor"]  # one line per motor, every cell, in column order
+
+
+_PARAMS = [
+    ("J_m_kg_m2", "exp_polynomial"),
+    ("M_n_nm", "exp_polynomial"),
+    ("omega_max_rad_s", "exp_polynomial"),
+    ("k_t1", "exp_polynomial"),
+    ("k_t2", "polynomial"),
+    ("k_f1", "exp_polynomial"),
+    ("k_f2", "polynomial"),
+]
+
+
+def _residuals(motors: int = 17) -> list[dict]:
+    rows = []
+    for k in range(motors):
+        for j, (par, fam) in enumerate(_PARAMS):
+            rel = None if par == "k_f2" else ((-1) ** (k + j)) * (0.0123 * (k + 1) * (j + 1))
+            rows.append({"parameter": par, "family": fam, "name": f"SH-{k:02d}0530", "relative_residual": rel})
+    for k in range(10):  # gearboxes over beta
+        rows.append(
+            {
+                "parameter": "J_r_kg_m2",
+                "family": "exp_polynomial",
+                "name": f"8GA50-{k} (flip)",
+                "relative_residual": -0.01 * k,
+            }
+        )
+        rows.append({"parameter": "eta", "family": "polynomial", "name": f"8GA50-{k} (flip)", "relative_residual": 0.0})
+    return rows
+
+
+def test_the_thesis_residual_table_fits_the_page_as_a_listing() -> None:
+    # The seven fitted motor parameters of the thesis catalog with their families: as a bordered table this
+    # overflowed the page and the last columns (k_f1, k_f2) were cut off; the listing fits.
+    tables = render._residual_tables(_residuals())
+    motors = tables[0]
+    lst = motors["listing"]
+    assert lst is not None and float(lst["font_pt"]) >= LISTING_PT[0]
+    assert float(lst["width_pt"]) <= LISTING_WIDTH_PT + 2 / 25.4 * 72 + 0.06 < 178 / 25.4 * 72  # A4 less margins
+    assert lst["head"][0].split() == ["Entry", *(p for p, _ in _PARAMS)]
+    assert lst["head"][1].split() == [f"[{f}]" for _, f in _PARAMS]
+    assert [r["text"].split() for r in lst["rows"]] == [[r["name"], *r["cells"]] for r in motors["rows"]]
+
+
+@pytest.mark.realclient
+@pytest.mark.timeout(300)
+def test_every_residual_is_in_the_pdf(tmp_path: Path) -> None:
+    exe = shutil.which("pdftotext")
+    assert exe, "pdftotext (poppler-utils) is required for realclient tests"
+    axis = _discrete_axis()
+    axis.json["continuous"]["fit_residuals"] = _residuals()
+    axis.json["continuous"]["continuous_fit"] = "least_squares"
+    pdf = tmp_path / "r.report.pdf"
+    render_report(make_outcome(axes=[axis]), pdf)
+    text = subprocess.run([exe, "-layout", str(pdf), "-"], capture_output=True, text=True, check=True).stdout
+    lines = {" ".join(ln.split()) for ln in text.splitlines()}
+    for t in render._residual_tables(_residuals()):
+        for r in t["rows"]:
+            assert " ".join([r["name"], *r["cells"]]) in lines, r["name"]  # every column, none cut off
