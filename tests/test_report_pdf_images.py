@@ -180,3 +180,34 @@ def test_decoded_images_go_to_weasyprint() -> None:
     assert wrapped(decoded.convert("RGB")) == b"weasyprint" and len(calls) == 1
     fresh = Image.open(io.BytesIO(_png(a, "RGB")))
     assert wrapped(fresh) == png_idat(_png(a, "RGB")) and len(calls) == 1
+
+
+@pytest.mark.realclient
+@pytest.mark.timeout(300)
+def test_stylesheet_parsed_once_gives_the_same_pdf(tmp_path: Path) -> None:
+    """``render_report`` hands WeasyPrint ``report.css`` parsed once per process (``render._stylesheet``)
+    instead of the ``<link>``: the same pages and the same text in the same places."""
+    import re
+
+    from outcome_fixtures import make_axis, make_outcome
+    from servosize.report import render
+
+    outcome = make_outcome(axes=[make_axis("feed")])
+    linked, assets = render.build_html(outcome)
+    bare, _ = render.build_html(outcome, link_stylesheet=False)
+    assert 'href="asset:report.css"' in linked and "asset:report.css" not in bare
+    css = assets["report.css"][0]
+    sheet = render._stylesheet(css)
+    assert render._stylesheet(css) is sheet and render._stylesheet(css + b"\n") is not sheet
+    render._html_to_pdf(linked, AssetFetcher(assets), tmp_path / "linked.pdf")
+    render._html_to_pdf(bare, AssetFetcher(assets), tmp_path / "parsed.pdf", stylesheet=sheet)
+    render.render_report(outcome, tmp_path / "report.pdf")
+    exe = shutil.which("pdftotext")
+    assert exe, "pdftotext (poppler-utils) is required for realclient tests"
+
+    def text(name: str) -> str:
+        out = subprocess.run([exe, "-layout", str(tmp_path / name), "-"], capture_output=True, text=True, check=True)
+        return re.sub(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC", "DATE", out.stdout)
+
+    assert text("linked.pdf") == text("parsed.pdf") == text("report.pdf")
+    assert "Page 1 of" in text("report.pdf") and "Servo-axis sizing report" in text("report.pdf")

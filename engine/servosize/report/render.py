@@ -27,7 +27,7 @@ from typing import Any, Literal
 
 import jinja2
 from markupsafe import Markup
-from weasyprint import HTML
+from weasyprint import CSS, HTML
 from weasyprint.text.fonts import FontConfiguration
 from weasyprint.urls import URLFetcher, URLFetcherResponse
 
@@ -826,6 +826,30 @@ def _font_config() -> FontConfiguration:
     return config
 
 
+def _stylesheet(css: bytes) -> CSS:
+    """The report's stylesheet parsed once per process and thread (``weasyprint.CSS``), by content.
+
+    Parsing ``report.css`` (tinycss2, selectors compiled by cssselect2) costs 10-20 ms of CPU
+    per PDF when the document links it (issue 16); a ``CSS`` object is read-only once built and
+    is reused for every report whose stylesheet has the same bytes (an edited or overriding
+    ``report.css`` is parsed afresh). It may fetch nothing: ``@import`` is refused like any
+    other URL the report did not bring (``AssetFetcher`` with no assets); ``url()`` values are
+    fetched later by the document's own ``AssetFetcher``. Kept per thread, as the font
+    configuration it is built with (``_font_config``).
+    """
+    cache = getattr(_FONTS, "stylesheets", None)
+    if cache is None:
+        cache = _FONTS.stylesheets = {}
+    sheet = cache.get(css)
+    if sheet is None:
+        if len(cache) >= 4:  # a few template folders at most
+            cache.clear()
+        sheet = cache[css] = CSS(
+            string=css.decode("utf-8"), base_url=ASSET_SCHEME, url_fetcher=AssetFetcher({}), font_config=_font_config()
+        )
+    return sheet
+
+
 @contextlib.contextmanager
 def _no_gc() -> Iterator[None]:
     """Pause the cyclic garbage collector while rendering.
@@ -867,8 +891,12 @@ def build_html(
     dpi: int = 110,
     ranking_limit: int = 10,
     timings: ReportTimings | None = None,
+    link_stylesheet: bool = True,
 ) -> tuple[str, dict[str, tuple[bytes, str]]]:
     """The report's HTML and its assets (figures, CSS, logo), without making the PDF.
+
+    ``link_stylesheet=False`` leaves the ``<link>`` to ``asset:report.css`` out of the default
+    template (``render_report`` then hands WeasyPrint the stylesheet parsed once, ``_stylesheet``).
 
     Returns
     -------
@@ -887,15 +915,19 @@ def build_html(
         view = _view(outcome, figs, ranking_limit, ASSET_SCHEME + logo_asset[0] if logo_asset else None)
         t0 = time.perf_counter()
         env = _environment(tdir.resolve())
-        html = env.get_template("report.html.j2").render(**view)
+        html = env.get_template("report.html.j2").render(**view, link_stylesheet=link_stylesheet)
     figs.assets["report.css"] = ((tdir / "report" / "report.css").read_bytes(), _MIME["css"])
     timings.html_s += time.perf_counter() - t0
     return html, figs.assets
 
 
-def _html_to_pdf(html: str, fetcher: AssetFetcher, target: str | os.PathLike[str]) -> None:
+def _html_to_pdf(
+    html: str, fetcher: AssetFetcher, target: str | os.PathLike[str], stylesheet: CSS | None = None
+) -> None:
     with _no_gc(), png_passthrough():
-        HTML(string=html, base_url=ASSET_SCHEME, url_fetcher=fetcher).write_pdf(target, font_config=_font_config())
+        HTML(string=html, base_url=ASSET_SCHEME, url_fetcher=fetcher).write_pdf(
+            target, font_config=_font_config(), stylesheets=[stylesheet] if stylesheet is not None else None
+        )
 
 
 def render_report(
@@ -947,11 +979,12 @@ def render_report(
         dpi=dpi,
         ranking_limit=ranking_limit,
         timings=timings,
+        link_stylesheet=False,
     )
     fetcher = AssetFetcher(assets)
     t0 = time.perf_counter()
     with atomic_path(path) as tmp:
-        _html_to_pdf(html, fetcher, tmp)
+        _html_to_pdf(html, fetcher, tmp, stylesheet=_stylesheet(assets["report.css"][0]))
     timings.pdf_s = time.perf_counter() - t0
     return timings
 
@@ -987,7 +1020,9 @@ def warm_up(templates_dir: str | os.PathLike[str] | None = None) -> None:
     env = _environment(tdir.resolve())
     for name in env.list_templates(extensions=["j2"]):
         env.get_template(name)
-    fetcher = AssetFetcher({"report.css": ((tdir / "report" / "report.css").read_bytes(), _MIME["css"])})
+    css = (tdir / "report" / "report.css").read_bytes()
+    _stylesheet(css)  # parsed once for the reports to come
+    fetcher = AssetFetcher({"report.css": (css, _MIME["css"])})
     with _no_gc():
         HTML(string=_WARM_UP_HTML, base_url=ASSET_SCHEME, url_fetcher=fetcher).write_pdf(
             io.BytesIO(), font_config=_font_config()
