@@ -576,12 +576,12 @@ def test_peak_refinement_from_a_minimal_sample_set_reaches_the_same_optimum(monk
 
 
 def test_energy_start_with_kept_grid_currents_is_the_plain_grid_start(make_inertia_load):
-    """``_energy_start`` (grid torques and currents computed once per motor) picks the start
-    ``_start`` picks on the exact cycle energy, from values equal bit for bit, for the motor and
-    the total energy (the second call re-uses the first one's grid)."""
+    """``_energy_start`` (grid torques and currents computed once per motor, the grid energies of both
+    objectives from them) picks the start ``_start`` picks on the exact cycle energy, from values equal bit for bit, for
+    the motor and the total energy (the second call re-uses the first one's grid)."""
     load = energy_load(make_inertia_load)
     settings = Settings()
-    checked = 0
+    checked = exact = 0
     for m in energy_motors():
         case = dm._Case(motor=m, index=0)
         dm._prepare(case, load, settings)
@@ -595,14 +595,23 @@ def test_energy_start_with_kept_grid_currents_is_the_plain_grid_start(make_inert
             assert kept == plain
             grid = dm._log_grid(case.lo, case.hi)
             cand = np.concatenate([grid, np.clip([g for g in guesses if np.isfinite(g)], case.lo, case.hi)])
-            _, _, M, current = case.grid_current
+            kept_grid, grid_energy = case.grid_energy[(case.lo, case.hi, cm.k_t1, cm.k_t2, with_inverter)]
+            np.testing.assert_array_equal(kept_grid, grid)
             expected = dm._energy_function(load, case, cm)(cand)
-            M_all = np.concatenate([M, case.parts.at(cand[grid.size :].reshape(-1, 1))])
-            I_all = np.concatenate([current, dm.current_from_torque(M_all[grid.size :], cm.k_t1, cm.k_t2)])
-            got = dm.cycle_energy(load, M_all, cand.reshape(-1, 1), cm, I_all)
-            np.testing.assert_array_equal(got, expected)
+            # the grid rows and the guesses' rows are evaluated apart (no (grid + guesses) x samples copy)
+            M_extra = case.parts.at(cand[grid.size :].reshape(-1, 1))
+            I_extra = dm.current_from_torque(M_extra, cm.k_t1, cm.k_t2)
+            got = np.concatenate(
+                [grid_energy, dm.cycle_energy(load, M_extra, cand[grid.size :].reshape(-1, 1), cm, I_extra)]
+            )
+            # per-row reductions (einsum, sum, the BLAS product M @ omega_l) do not depend on the row count
+            # here; a BLAS that blocked rows differently could move a value by an ulp, never the start by more
+            # than a tie within rounding
+            np.testing.assert_allclose(got, expected, rtol=4e-16, atol=0.0)
             checked += 1
+            exact += int(np.array_equal(got, expected))
     assert checked >= 20
+    assert exact == checked  # bit for bit on this machine's numpy/OpenBLAS
 
 
 def _saturation_interval_by_grid(case, m_sat, start):

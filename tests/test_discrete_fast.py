@@ -355,3 +355,15 @@ def test_newton_reports_problems_it_did_not_converge():
     x, _it, converged = fast._newton(deriv, np.array([1.0, 1.0]), np.array([0.5, 0.5]), np.array([4.0, 4.0]))
     assert converged.tolist() == [True, False]
     assert x[0] == 2.0
+
+
+def test_energy_terms_in_blocks_are_the_same_numbers(energy_data, monkeypatch):
+    """Long cycles are evaluated in (problems x samples) blocks: the same values bit for bit."""
+    _, _, _, calls = energy_data
+    d, lo, hi, _start, _grid = calls[1]
+    x = np.sqrt(lo * hi)
+    whole = [fast._energy_terms(d, x, k) for k in (0, 1)]
+    monkeypatch.setattr(fast, "_CHUNK", 2 * d.weight.size + 1)  # two problems per block
+    for k, ref in zip((0, 1), whole, strict=True):
+        for got, want in zip(fast._energy_terms(d, x, k), ref, strict=True):
+            np.testing.assert_array_equal(got, want)

@@ -214,7 +214,7 @@ class _Case:
     hi_artificial: bool = False
     values: dict[str, float | None] = field(default_factory=dict)
     sat_interval: tuple[tuple[float, float] | None] | None = None
-    grid_current: tuple[Any, np.ndarray, np.ndarray, np.ndarray] | None = None  # _energy_start's cache
+    grid_energy: dict[tuple, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)  # _energy_start
     reports: list[DiscreteSolve] = field(default_factory=list)
     messages: list[str] = field(default_factory=list)
     unbounded: list[str] = field(default_factory=list)
@@ -657,25 +657,33 @@ def _solve_current_energy(
 def _energy_start(
     load: GearboxLoad, case: _Case, cm: CurrentModel, lo: float, hi: float, guesses: Sequence[float]
 ) -> float:
-    """``_start`` of the exact cycle energy, the grid's torques and currents (eq. 3.20) kept per motor.
+    """``_start`` of the exact cycle energy, the grid's energies computed once per motor.
 
-    The motor and the total energy of one motor share the interval, the grid and k_t1, k_t2,
-    so the (grid x samples) torque and current are computed once; the candidates' energies are
-    the numbers ``_start(_energy_function(...))`` computes, bit for bit (same arrays, same
-    shapes into ``cycle_energy``; tests/test_discrete.py).
+    The motor and the total energy of one motor share the interval, the grid and k_t1, k_t2:
+    the (grid x samples) torque and current (eq. 3.20) are computed once, the grid energies of
+    both objectives from them, and only those 96-value vectors are kept (not the arrays: a
+    200 000-sample load would hold 150 MB per array and motor). The guesses' energies are
+    evaluated apart. Per-row reductions do not depend on the row count, so the candidates'
+    energies are the numbers ``_start(_energy_function(...))`` computes, bit for bit on this
+    machine (tests/test_discrete.py; a BLAS blocking rows differently could move one by an ulp).
     """
-    key = (lo, hi, cm.k_t1, cm.k_t2)
-    if case.grid_current is None or case.grid_current[0] != key:
+    key = (lo, hi, cm.k_t1, cm.k_t2, cm.with_inverter)
+    if key not in case.grid_energy:
         grid = _log_grid(lo, hi)
         M = case.parts.at(grid.reshape(-1, 1))
-        case.grid_current = (key, grid, M, current_from_torque(M, cm.k_t1, cm.k_t2))
-    _, grid, M_grid, I_grid = case.grid_current
+        current = current_from_torque(M, cm.k_t1, cm.k_t2)
+        other, _ = current_model(case.motor, "quadratic", not cm.with_inverter)
+        for model in (cm, other):
+            if model is not None and (model.k_t1, model.k_t2) == (cm.k_t1, cm.k_t2):
+                energy = cycle_energy(load, M, grid.reshape(-1, 1), model, current)
+                case.grid_energy[(lo, hi, model.k_t1, model.k_t2, model.with_inverter)] = (grid, energy)
+        del M, current
+    grid, grid_energy = case.grid_energy[key]
     extra = np.clip([g for g in guesses if np.isfinite(g)], lo, hi)
     cand = np.concatenate([grid, extra])
     M_extra = case.parts.at(extra.reshape(-1, 1))
-    M = np.concatenate([M_grid, M_extra])
-    current = np.concatenate([I_grid, current_from_torque(M_extra, cm.k_t1, cm.k_t2)])
-    vals = cycle_energy(load, M, cand.reshape(-1, 1), cm, current)
+    extra_energy = cycle_energy(load, M_extra, extra.reshape(-1, 1), cm, current_from_torque(M_extra, cm.k_t1, cm.k_t2))
+    vals = np.concatenate([grid_energy, extra_energy])
     vals = np.where(np.isfinite(vals), vals, np.inf)
     return float(cand[int(np.argmin(vals))])
 

@@ -50,6 +50,7 @@ _RTOL = 4e-16  # stop when the Newton step or the bracket is below this, relativ
 _MAX_ITER = 200  # Newton + bisection iterations (a pure bisection of [lo, hi] needs < 110)
 _PEAK_ITER = 200  # bisections in log beta: stops earlier once the bracket is at rounding level
 _SUBDIVIDE = 64  # sub-grid of a grid cell where f' does not change sign at its ends
+_CHUNK = 1 << 20  # largest (problems x samples) block of the energy terms (8 MB per temporary)
 
 
 @dataclass(frozen=True)
@@ -207,6 +208,12 @@ def _energy_terms(d: EnergyData, x: np.ndarray, order: int) -> tuple[np.ndarray,
     I_j = 2 m_j / (k_t1 + r_j), r_j = sqrt(k_t1^2 + 4 k_t2 m_j) (eq. 3.20), dI/dm = 1 / r_j,
     d^2I/dm^2 = -2 k_t2 / r_j^3.
     """
+    P, S = x.size, d.weight.size
+    if P > 1 and P * S > _CHUNK:  # bounded temporaries: (problems x samples) blocks of <= _CHUNK values
+        rows = max(1, _CHUNK // max(S, 1))
+        blocks = [np.arange(i, min(i + rows, P)) for i in range(0, P, rows)]
+        parts = [_energy_terms(d.take(b), x[b], order) for b in blocks]
+        return tuple(np.concatenate([part[k] for part in parts]) for k in range(len(parts[0])))
     xb = x[:, None]
     c = d.J_m[:, None] * d.omega_dot + d.b_m[:, None] * d.omega
     M = xb * c + d.A / xb
