@@ -56,6 +56,8 @@ BENCHES: tuple[Bench, ...] = (
     Bench("bench_report.py"),
     Bench("bench_run.py", ("--no-append", "--no-profile"), ("--no-append", "--no-profile", "--runs", "3")),
     Bench("bench_process.py", ("--repeat", "5"), ("--repeat", "3")),
+    # the same processes as an installed package runs them: bytecode cached (issue 16)
+    Bench("bench_process.py", ("--repeat", "5", "--bytecode", "cached"), ("--repeat", "3", "--bytecode", "cached")),
     Bench("bench_batch.py", (), ("--count", "10"), timeout_s=3600.0),
     Bench("bench_memory.py", (), ("--samples", "50000", "--points", "20000"), timeout_s=3600.0),
 )
