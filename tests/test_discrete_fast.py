@@ -367,3 +367,32 @@ def test_energy_terms_in_blocks_are_the_same_numbers(energy_data, monkeypatch):
     for k, ref in zip((0, 1), whole, strict=True):
         for got, want in zip(fast._energy_terms(d, x, k), ref, strict=True):
             np.testing.assert_array_equal(got, want)
+
+
+def test_fast_route_builds_the_ipopt_backend_only_when_it_hands_a_problem_over(monkeypatch):
+    from conftest import inertia_cycloidal_load
+    from test_discrete import energy_load, energy_motors
+
+    load, motors = energy_load(inertia_cycloidal_load), energy_motors()[7:10]
+    built = []
+    real = dm.get_solver
+
+    def counting(*a, **k):
+        built.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(dm, "get_solver", counting)
+    discrete_selection(load, motors, Settings(), method="fast")
+    assert built == []
+    real_moments = fast.minimise_moments
+
+    def refuse(*a, **k):
+        r = real_moments(*a, **k)
+        return fast.FastResult(r.beta, np.zeros_like(r.ok), r.objective, r.iterations, r.termination, 0)
+
+    monkeypatch.setattr(fast, "minimise_moments", refuse)
+    entries = discrete_selection(load, motors, Settings(), method="fast")
+    assert built == [1]  # once, for every hand-over of the call
+    assert all(e.beta_rms is not None for e in entries)
+    rms_routes = {s.report.route for e in entries for s in e.solver if s.objective == "rms_torque"}
+    assert rms_routes <= {"executable", "casadi"}

@@ -429,7 +429,7 @@ def discrete_selection(
     if route not in DISCRETE_SOLVERS:
         raise ValueError(f"unknown discrete solver {route!r} ({source}); expected one of {', '.join(DISCRETE_SOLVERS)}")
     use_fast = route == "fast"
-    backend = solver or get_solver()
+    backend = solver or (_LazyBackend() if use_fast else get_solver())
     cases = [_Case(motor=m, index=i) for i, m in enumerate(motors)]
     for case in cases:
         _prepare(case, load, settings)
@@ -490,6 +490,22 @@ def _moment_optima(
         for i, beta in zip(rest, betas, strict=True):
             out[i] = beta
     return out
+
+
+class _LazyBackend:
+    """``get_solver()`` on first use.
+
+    The fast route needs Ipopt only for a problem it hands over, so a run that never does
+    imports neither CasADi nor Pyomo's solver plug-ins for it.
+    """
+
+    def __init__(self) -> None:
+        self._backend: SolverBackend | None = None
+
+    def __getattr__(self, name: str) -> Any:
+        if self._backend is None:
+            self._backend = get_solver()
+        return getattr(self._backend, name)
 
 
 def _solve_rms(
