@@ -92,8 +92,9 @@ def _html_to_pdf_split(outcome: object, repeats: int) -> None:
 
     The HTML and figures are built once; each repeat lays the same HTML out (parse, cascade,
     boxes, layout: ``HTML.render``) and writes it (paint, fonts, images, PDF objects:
-    ``Document.write_pdf``) the way ``render._html_to_pdf`` does (GC paused, the PNG pass-through
-    of ``report.pdf_images`` where the tree has it). Median and min of ``repeats`` after one warm-up.
+    ``Document.write_pdf``) the way ``render_report`` does (GC paused, the PNG pass-through of
+    ``report.pdf_images`` and the stylesheet parsed once, where the tree has them). Median and min
+    of ``repeats`` after one warm-up.
     """
     import contextlib
     import io
@@ -106,13 +107,18 @@ def _html_to_pdf_split(outcome: object, repeats: int) -> None:
         from servosize.report.pdf_images import png_passthrough
     except ImportError:  # a tree from before the pass-through (bench of a "before" tree)
         png_passthrough = contextlib.nullcontext
-    html, assets = render.build_html(outcome)
+    try:  # as render_report: the stylesheet parsed once per process, not linked
+        html, assets = render.build_html(outcome, link_stylesheet=False)
+        sheets = [render._stylesheet(assets["report.css"][0])]
+    except TypeError:  # a tree from before render._stylesheet: the <link> parsed per PDF
+        html, assets = render.build_html(outcome)
+        sheets = None
     lay, write = [], []
     for _ in range(repeats + 1):
         with render._no_gc(), png_passthrough():
             c0 = time.process_time()
             doc = HTML(string=html, base_url=render.ASSET_SCHEME, url_fetcher=render.AssetFetcher(assets)).render(
-                font_config=render._font_config()
+                font_config=render._font_config(), stylesheets=sheets
             )
             c1 = time.process_time()
             doc.write_pdf(io.BytesIO())
