@@ -78,24 +78,31 @@ def test_cells_that_would_misalign_give_the_table(name: str) -> None:
     assert listing(["Motor", "v [-]"], [["M\u00fcller \u0394\u03c9 \u00b1 \u2264", "1"]], numeric=[False, True])
 
 
-def test_every_accepted_character_is_one_mono_cell() -> None:
+def _mono_font(style: str) -> Path | None:
+    """The DejaVu Sans Mono file fontconfig gives for ``style`` (the listings' rows and bold headers)."""
+    fc = shutil.which("fc-match")
+    if fc:
+        out = subprocess.run([fc, "-f", "%{file}", f"{sections.LISTING_FONT}:{style}"], capture_output=True, text=True)
+        if "DejaVuSansMono" in out.stdout and Path(out.stdout).is_file():
+            return Path(out.stdout)
+    suffix = "-Bold" if style == "bold" else ""
+    path = Path(f"/usr/share/fonts/truetype/dejavu/DejaVuSansMono{suffix}.ttf")
+    return path if path.is_file() else None
+
+
+@pytest.mark.parametrize("style", ["regular", "bold"])
+def test_every_accepted_character_is_one_mono_cell(style: str) -> None:
     fonttools = pytest.importorskip("fontTools.ttLib")
-    path = Path("/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf")
-    if not path.is_file():
-        fc = shutil.which("fc-match")
-        out = (
-            subprocess.run([fc, "-f", "%{file}", sections.LISTING_FONT], capture_output=True, text=True) if fc else None
-        )
-        path = Path(out.stdout) if out and out.stdout.endswith("DejaVuSansMono.ttf") else path
-    if not path.is_file():
+    path = _mono_font(style)
+    if path is None:
         pytest.skip("DejaVu Sans Mono is not installed")
     font = fonttools.TTFont(str(path))
     cmap, hmtx, em = font.getBestCmap(), font["hmtx"], font["head"].unitsPerEm
     accepted = [chr(c) for c in range(0x20, 0x3000) if sections._mono_safe(chr(c))]
     assert len(accepted) > 350  # ASCII, Latin-1, Latin Extended-A, Greek, a few signs
     for ch in accepted:
-        assert ord(ch) in cmap, f"U+{ord(ch):04X} {unicodedata.name(ch, '?')} is not in DejaVu Sans Mono"
-        assert hmtx[cmap[ord(ch)]][0] / em == MONO_EM, f"U+{ord(ch):04X} is not one cell wide"
+        assert ord(ch) in cmap, f"U+{ord(ch):04X} {unicodedata.name(ch, '?')} is not in {path.name}"
+        assert hmtx[cmap[ord(ch)]][0] / em == MONO_EM, f"U+{ord(ch):04X} is not one cell wide in {path.name}"
 
 
 def _discrete_axis():
