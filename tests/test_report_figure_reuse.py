@@ -317,3 +317,49 @@ def test_fits_figure_is_drawn_once_per_catalog() -> None:
     finally:
         figures.fits_figure = original
     assert calls == []  # taken from the memo, not drawn
+
+
+def _discrete_one_line_per_symbol(entries) -> Figure:
+    """The discrete figure as it was drawn before (one plot call per motor and symbol): the reference."""
+    fig = figures.discrete_figure(entries)  # same layout, titles, axes; its lines are replaced below
+    ax = fig.axes[0]
+    for line in list(ax.get_lines()):
+        line.remove()
+    ax.get_legend().remove()
+    rows = [e for e in entries if any(figures._pos(e.get(k)) for k in ("beta_min", "beta_rms", "beta_peak"))][:24]
+    c = figures._C
+    marks = (
+        ("beta_rms", "o", c[0], "beta_rms (min M_rms)"),
+        ("beta_e_mot_linear", "x", c[2], "beta_e_mot, linear g (min E_mot)"),
+        ("beta_e_mot", "*", "black", "beta_e_mot, quadratic g (min E_mot)"),
+        ("beta_e_tot", "D", "#ff7f0e", "beta_e_tot (min E_tot)"),
+        ("beta_peak", "P", "#9467bd", "beta_peak (min M_peak)"),
+    )
+    used: set[str] = set()
+    for y, e in enumerate(rows):
+        lo, hi = figures._pos(e.get("beta_min")), figures._pos(e.get("beta_max"))
+        if lo and hi:
+            ax.plot([lo, hi], [y, y], color="#555555", lw=2, solid_capstyle="butt")
+            ax.plot([lo], [y], ">", color=c[0], ms=6, label=None if "min" in used else "beta_min")
+            ax.plot([hi], [y], "<", color=c[1], ms=6, label=None if "max" in used else "beta_max")
+            used |= {"min", "max"}
+        for key, m, colour, label in marks:
+            v = figures._pos(e.get(key))
+            if v:
+                face = "none" if key == "beta_e_tot" else colour
+                ms = 8 if m == "*" else 6
+                ax.plot([v], [y], m, ms=ms, color=colour, markerfacecolor=face, label=None if key in used else label)
+                used.add(key)
+    ax.legend(fontsize=6, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncols=3, frameon=False)
+    return fig
+
+
+def test_discrete_figure_one_line_per_symbol_has_the_pixels_of_one_line_per_motor() -> None:
+    entries = [dict(e) for e in make_axis("feed").json["discrete"]]
+    entries[0].pop("beta_e_tot", None)  # the first motor lacks a mark: legend order by first appearance
+    entries[0].pop("beta_rms", None)
+    entries[2]["beta_min"] = None  # a motor without a range
+    for case in (entries, make_axis("lift", motors=[f"SH-{k:08d}" for k in range(5)]).json["discrete"]):
+        new = np.asarray(Image.open(io.BytesIO(_png(lambda case=case: figures.discrete_figure(case)))))
+        old = np.asarray(Image.open(io.BytesIO(_png(lambda case=case: _discrete_one_line_per_symbol(case)))))
+        assert np.array_equal(new, old)

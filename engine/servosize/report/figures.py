@@ -520,28 +520,42 @@ def discrete_figure(entries: Sequence[Mapping[str, Any]], max_motors: int = 24) 
         ("beta_e_tot", "D", "#ff7f0e", "beta_e_tot (min E_tot)"),
         ("beta_peak", "P", "#9467bd", "beta_peak (min M_peak)"),
     )
-    used: set[str] = set()
+    # One line per kind (the ranges, each marker) over all motors, drawn in the per-motor order
+    # (range, beta_min, beta_max, the marks): rows are 0.24 in apart, so no two motors' symbols
+    # overlap and the pixels are those of one line per symbol; the legend lists the kinds in the
+    # order they first appear from the top.
+    styles = {
+        "min": (">", _C[0], _C[0], 6, "beta_min"),
+        "max": ("<", _C[1], _C[1], 6, "beta_max"),
+        **{k: (m, c, "none" if k == "beta_e_tot" else c, 8 if m == "*" else 6, label) for k, m, c, label in marks},
+    }
+    points: dict[str, tuple[list[float], list[float]]] = {k: ([], []) for k in styles}
+    ranges: tuple[list[float], list[float]] = ([], [])
+    first_seen: list[str] = []
+
+    def add(key: str, v: float, y: int) -> None:
+        points[key][0].append(v)
+        points[key][1].append(y)
+        if key not in first_seen:
+            first_seen.append(key)
+
     for y, e in enumerate(rows):
         lo, hi = _pos(e.get("beta_min")), _pos(e.get("beta_max"))
         if lo and hi:
-            ax.plot([lo, hi], [y, y], color="#555555", lw=2, solid_capstyle="butt")
-            ax.plot([lo], [y], ">", color=_C[0], ms=6, label=None if "min" in used else "beta_min")
-            ax.plot([hi], [y], "<", color=_C[1], ms=6, label=None if "max" in used else "beta_max")
-            used |= {"min", "max"}
-        for key, m, colour, label in marks:
+            ranges[0].extend((lo, hi, np.nan))
+            ranges[1].extend((y, y, np.nan))
+            add("min", lo, y)
+            add("max", hi, y)
+        for key, *_ in marks:
             v = _pos(e.get(key))
             if v:
-                face = "none" if key == "beta_e_tot" else colour
-                ax.plot(
-                    [v],
-                    [y],
-                    m,
-                    ms=8 if m == "*" else 6,
-                    color=colour,
-                    markerfacecolor=face,
-                    label=None if key in used else label,
-                )
-                used.add(key)
+                add(key, v, y)
+    if ranges[0]:
+        ax.plot(*ranges, color="#555555", lw=2, solid_capstyle="butt")
+    handles: dict[str, Any] = {}
+    for key, (m, colour, face, ms, label) in styles.items():
+        if points[key][0]:
+            (handles[key],) = ax.plot(*points[key], m, ms=ms, color=colour, markerfacecolor=face, label=label)
     ax.set_xscale("log")
     _log_ratio_axis(ax.xaxis)
     ax.set_yticks(range(len(rows)))
@@ -553,7 +567,15 @@ def discrete_figure(entries: Sequence[Mapping[str, Any]], max_motors: int = 24) 
     fig.suptitle("Discrete method: admissible gear ratios per motor (ideal gearbox, eq. 4.14)", fontsize=9, y=0.995)
     ax.grid(True, which="both", axis="x", lw=0.3)
     ax.tick_params(axis="x", labelsize=7)
-    ax.legend(fontsize=6, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncols=3, frameon=False)
+    ax.legend(
+        [handles[k] for k in first_seen],
+        [styles[k][4] for k in first_seen],
+        fontsize=6,
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.0),
+        ncols=3,
+        frameon=False,
+    )
     return fig
 
 
