@@ -87,6 +87,10 @@ def _keep_ticks() -> None:
     """Stands in for ``Axis.reset_ticks`` while a pooled Axes is cleared."""
 
 
+def _keep_clip(path: Any, transform: Any = None) -> None:
+    """Stands in for ``Axis.set_clip_path`` while a pooled Axes is cleared (its patch is kept)."""
+
+
 def _recycle(e: _Entry, width_in: float, height_in: float, adjust: Mapping[str, float]) -> None:
     fig = e.fig
     for a in list(fig.axes):
@@ -97,15 +101,19 @@ def _recycle(e: _Entry, width_in: float, height_in: float, adjust: Mapping[str, 
             artist.remove()
     for ax, (cell, anchor) in zip(e.main, e.cells, strict=True):
         axes = list(ax._axis_map.values())
+        patch = ax.patch
         for axis in axes:  # Axis.clear and a spine's default position would drop the ticks: keep them
             axis.reset_ticks = _keep_ticks
+            axis.set_clip_path = _keep_clip  # and they stay clipped to the background patch kept below
         try:
-            ax.clear()  # also clips every kept tick to the new background patch (Axis.set_clip_path)
+            ax.clear()
             for spine in ax.spines.values():
                 spine.get_spine_transform()  # sets the default position now (resetting no ticks)
         finally:
             for axis in axes:
                 del axis.reset_ticks
+                del axis.set_clip_path
+        ax.patch = patch  # the new one is its equal (Axes._gen_axes_patch, the Axes' face colour)
         if getattr(ax, "_colorbars", None):
             ax._colorbars.clear()
         ax.set_subplotspec(cell)
