@@ -1,6 +1,7 @@
 """The design report's figures of one workbook, drawn and encoded as in ``render_report``. Prints, never asserts.
 
-Usage: ``python bench/bench_figures.py [WORKBOOK] [REPEATS]`` (default the thesis case study, 5 repeats).
+Usage: ``python bench/bench_figures.py [WORKBOOK] [REPEATS]`` (default the thesis case study, 5 repeats;
+``bench_figures.py 2`` for 2 repeats of the default).
 The project is sized once and the report's view model is built 1 + REPEATS times with the PDF step left
 out (``render.build_html``: the figures drawn and encoded to PNG plus the Jinja2 template); the figure part
 is timed apart in CPU seconds (``time.process_time`` around each figure, summed), so a loaded machine
@@ -28,8 +29,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main() -> None:
     """Size, build the report's HTML and figures 1 + REPEATS times, print the figures' CPU seconds."""
-    book = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "workbooks" / "thesis-case-study.xlsx"
-    repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 5
+    args = sys.argv[1:]
+    repeats = int(args.pop()) if args and args[-1].isdigit() else 5
+    book = Path(args[0]) if args else ROOT / "workbooks" / "thesis-case-study.xlsx"
     print(
         f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC, {platform.node()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}, load average before {os.getloadavg()[0]:.2f}"

@@ -54,6 +54,7 @@ BENCHES: tuple[Bench, ...] = (
     Bench("bench_catalogs.py", ("--no-append",), ("--no-append", "--runs", "2")),
     Bench("bench_writer.py", ("--no-append",), ("--no-append", "--runs", "1")),
     Bench("bench_report.py"),
+    Bench("bench_figures.py", (), ("2",)),
     Bench("bench_run.py", ("--no-append", "--no-profile"), ("--no-append", "--no-profile", "--runs", "3")),
     Bench("bench_process.py", ("--repeat", "5"), ("--repeat", "3")),
     # the same processes as an installed package runs them: bytecode cached (issue 16)
