@@ -396,3 +396,24 @@ def test_fast_route_builds_the_ipopt_backend_only_when_it_hands_a_problem_over(m
     assert all(e.beta_rms is not None for e in entries)
     rms_routes = {s.report.route for e in entries for s in e.solver if s.objective == "rms_torque"}
     assert rms_routes <= {"executable", "casadi"}
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_peak_candidate_pruning_changes_nothing(seed, monkeypatch):
+    """After some bisections only the samples that can be the largest |M_k| in the bracket are kept:
+    the same optima and peaks bit for bit as the bisection over every sample."""
+    rng = np.random.default_rng(seed)
+    P, N = 9, 3000
+    t = np.linspace(0.0, 1.0, N, endpoint=False)
+    c = np.sin(2 * np.pi * t * rng.integers(1, 4, (P, 1))) * rng.uniform(0.2, 3.0, (P, 1)) + 0.05 * rng.normal(
+        size=(P, N)
+    )
+    a = 0.8 * np.cos(2 * np.pi * t) + 0.3 + np.where(t > 0.7, 2.0, 0.0) + 0.02 * rng.normal(size=N)
+    lo, hi = np.full(P, 0.02), np.full(P, 50.0)
+    pruned = fast.minimise_peak(c, a, lo, hi)
+    monkeypatch.setattr(fast, "_PEAK_PRUNE_AFTER", 10**9)
+    every = fast.minimise_peak(c, a, lo, hi)
+    np.testing.assert_array_equal(pruned.beta, every.beta)
+    np.testing.assert_array_equal(pruned.objective, every.objective)
+    kept_c, _ = fast._peak_candidates(c, np.broadcast_to(a, c.shape), lo * 0 + pruned.beta * 0.999, pruned.beta * 1.001)
+    assert kept_c.shape[1] < N // 10  # the pruning does prune near the optimum

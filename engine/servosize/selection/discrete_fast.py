@@ -50,6 +50,8 @@ _RTOL = 4e-16  # stop when the Newton step or the bracket is below this, relativ
 _MAX_ITER = 200  # Newton + bisection iterations (a pure bisection of [lo, hi] needs < 110)
 _PEAK_ITER = 200  # bisections in log beta: stops earlier once the bracket is at rounding level
 _SUBDIVIDE = 64  # sub-grid of a grid cell where f' does not change sign at its ends
+_PEAK_PRUNE_AFTER = 16  # bisections before the samples that cannot be the largest are dropped
+_PEAK_PRUNE_MIN = 64  # ... when there are more samples than this
 _CHUNK = 1 << 20  # largest (problems x samples) block of the energy terms (8 MB per temporary)
 
 
@@ -344,6 +346,7 @@ def minimise_peak(c: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray) 
     a = np.broadcast_to(np.asarray(a, dtype=float), c.shape)
     lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
     rows = np.arange(c.shape[0])
+    c_all, a_all = c, a
 
     def slope(x: np.ndarray) -> np.ndarray:
         # one-sided slope of F at x: that of the largest |M_k| (quasi-convex F, see the module)
@@ -356,7 +359,9 @@ def minimise_peak(c: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray) 
     a_, b_ = lo.copy(), hi.copy()
     done = at_lo | at_hi | ~(hi > lo)
     it = 0
-    for it in range(1, _PEAK_ITER + 1):  # noqa: B007
+    for it in range(1, _PEAK_ITER + 1):
+        if it == _PEAK_PRUNE_AFTER and c.shape[1] > _PEAK_PRUNE_MIN:
+            c, a = _peak_candidates(c, a, a_, b_)
         mid = np.sqrt(a_ * b_)
         done |= ~((mid > a_) & (mid < b_))  # the bracket is at rounding level
         s = slope(mid)
@@ -369,5 +374,35 @@ def minimise_peak(c: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray) 
         if done.all():
             break
     beta = np.where(at_lo, lo, np.where(at_hi & ~at_lo, hi, np.sqrt(a_ * b_)))
-    peak = np.max(np.abs(beta[:, None] * c + a / beta[:, None]), axis=1)
+    peak = np.max(np.abs(beta[:, None] * c_all + a_all / beta[:, None]), axis=1)
     return FastResult(beta, np.ones(beta.size, dtype=bool), peak, it, "converged", int(np.sum(at_lo | at_hi)))
+
+
+def _peak_candidates(c: np.ndarray, a: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The samples that can be the largest |M_k| somewhere in [lo, hi], per problem, in sample order.
+
+    |M_k| is quasi-convex, so its largest value on [lo, hi] is at an end; a sample whose |M_k|
+    is monotone on [lo, hi] (the same slope sign at both ends) is nowhere below its smaller end
+    value, so F >= L = the largest such value on the whole bracket. A sample whose end values
+    are both below L (by more than rounding) is never the largest: dropping it leaves every
+    argmax, every slope and so the bisection unchanged, bit for bit. Rows are padded with a
+    repeat of their first kept sample (a repeat never wins ``argmax``, which takes the first).
+    """
+    Ml = lo[:, None] * c + a / lo[:, None]
+    Mh = hi[:, None] * c + a / hi[:, None]
+    sl = np.sign(Ml) * (c - a / (lo**2)[:, None])
+    sh = np.sign(Mh) * (c - a / (hi**2)[:, None])
+    Ml, Mh = np.abs(Ml), np.abs(Mh)
+    monotone = ((sl > 0.0) & (sh > 0.0)) | ((sl < 0.0) & (sh < 0.0))
+    L = np.max(np.where(monotone, np.minimum(Ml, Mh), 0.0), axis=1)
+    keep = np.maximum(Ml, Mh) >= L[:, None] * (1.0 - 1e-12)
+    count = keep.sum(axis=1)
+    K = int(count.max())
+    if K >= c.shape[1] // 2:
+        return c, a
+    index = np.empty((c.shape[0], K), dtype=np.intp)
+    for p in range(c.shape[0]):
+        kept = np.flatnonzero(keep[p])
+        index[p, : kept.size] = kept
+        index[p, kept.size :] = kept[0]
+    return np.take_along_axis(c, index, axis=1), np.take_along_axis(a, index, axis=1)
