@@ -9,9 +9,10 @@ per kind and subplot grid, kept for the process. Handing one out again (``figure
   legends, texts (``suptitle``), lines, patches and images;
 - clears each of its Axes with ``Axes.clear`` (scales, limits, locators, formatters, labels,
   titles, legends and every data artist back to a fresh Axes') but keeps the Axes' existing tick
-  objects (``Axes.clear`` clips them to its new background patch) instead of building new ones
-  (``Axis.clear`` and the spines' default position would drop them: ``reset_ticks`` is a no-op
-  meanwhile);
+  objects instead of building new ones (``Axis.clear`` and the spines' default position would
+  drop them: ``reset_ticks`` is a no-op meanwhile) and its background patch, to which the kept
+  ticks stay clipped (``Axis.set_clip_path`` is a no-op meanwhile; the patch ``clear`` makes is
+  its equal and is dropped);
 - restores each Axes' grid cell, anchor and visibility, and the figure's resolution (``figure_bytes``
   sets the PNG's; contour labels are placed in pixels before the draw), and sets size and margins.
 
