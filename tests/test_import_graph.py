@@ -173,3 +173,27 @@ def test_gc_thresholds_only_for_the_run_process(tmp_path):
     )
     run = _cli("run", str(tmp_path / "missing.xlsx"), "--out", str(tmp_path), "--no-report")
     _loaded_after(f"{run}\nimport gc\nassert gc.get_threshold() == {ONE_RUN_GC_THRESHOLD!r}\n")
+
+
+@pytest.mark.timeout(300)
+def test_run_on_a_warm_catalog_cache_builds_no_pydantic_row_model(tmp_path, monkeypatch):
+    """Issue 16: with the three thesis catalogs in the catalog cache (``catalogs.cache``, filled here
+    in a private ``$XDG_CACHE_HOME``), a run reads them without ``catalogs.schema`` (pydantic row
+    models) and without pint. pydantic itself is still loaded: typer (0.29) imports it to coerce the
+    command's parameters (``typer._adapters``), so only the schema module is checked."""
+    from servosize.catalogs import cache, loader
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.delenv(cache.OFF_ENV, raising=False)
+    loader._load_bundled.cache_clear()
+    try:
+        loader.load_catalogs("thesis-elau-sh", "thesis-bnr-8g", "thesis-bnr-8bvi")  # misses: stored
+    finally:
+        loader._load_bundled.cache_clear()
+    assert len(list((tmp_path / "xdg" / "servosize" / "catalogs").glob("*.json"))) == 3
+    names = (*HEAVY, "servosize.catalogs.schema", "servosize.catalogs.cache")
+    loaded = _loaded_after(_cli("run", str(EXAMPLE), "--out", str(tmp_path), "--no-report"), names)
+    assert (tmp_path / "thesis-case-study.results.json").exists()
+    assert "servosize.catalogs.cache" in loaded  # the probe sees the cache in use
+    assert "servosize.catalogs.schema" not in loaded, loaded
+    assert "pint" not in loaded, loaded

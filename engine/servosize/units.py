@@ -10,7 +10,6 @@ user cache folder cannot be written.
 
 from __future__ import annotations
 
-import os
 import re
 import sys
 from functools import lru_cache
@@ -44,19 +43,10 @@ def _cache_folder() -> str | None:
 
     ``SERVOSIZE_NO_UNIT_CACHE`` set to anything turns the cache off.
     """
-    if os.environ.get("SERVOSIZE_NO_UNIT_CACHE"):
-        return None
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    folder = os.path.join(base, "servosize", "pint")
-    try:
-        os.makedirs(folder, mode=0o700, exist_ok=True)
-        st = os.stat(folder)
-    except OSError:
-        return None
-    # pint's cache holds pickles: use only a folder of this user's that nobody else can write
-    if st.st_uid != os.getuid() or st.st_mode & 0o022 or not os.access(folder, os.W_OK):
-        return None
-    return folder
+    from servosize.user_cache import private_folder  # pint's cache holds pickles: a private folder only
+
+    folder = private_folder("pint", "SERVOSIZE_NO_UNIT_CACHE")
+    return None if folder is None else str(folder)
 
 
 def _import_pint() -> Any:

@@ -774,10 +774,42 @@ def _resolve(ref: str, kind: Kind, base_dir: Path | None) -> tuple[Path, str | N
 
 @lru_cache(maxsize=32)
 def _load_bundled(kind: Kind, path: str, source: str) -> tuple[Any, ...]:
-    header, rows, label = read_table(Path(path), kind)
-    items = FROM_TABLE[kind](header, rows, label)
-    # rows without their own source address carry the catalog's
-    return tuple(item if item.source else replace(item, source=source) for item in items)
+    # curated, so no warnings collected; rows without their own source address carry the catalog's
+    return _parsed(kind, Path(path), None, source, None, collect=False)
+
+
+def _parsed(
+    kind: Kind, path: Path, sheet: str | None, source: str, warnings: list[str] | None, collect: bool
+) -> tuple[Any, ...]:
+    """The specs of a catalog file, from the on-disk cache of parsed catalogs or parsed and validated.
+
+    ``catalogs.cache``: keyed by the file's bytes and the parsing code; a hit returns the specs
+    and the warnings of the parse that stored them (added to ``warnings`` in the same order), and
+    imports neither pydantic nor pint. A miss parses as without the cache (same specs, same
+    errors, the warnings found so far added to ``warnings`` also when the table has errors) and
+    stores a successful parse. ``collect`` False (bundled catalogs) parses without warnings.
+    """
+    from servosize.catalogs import cache
+
+    entry = cache.entry(kind, path, sheet, source, collect)
+    if entry is not None:
+        hit = entry.load()
+        if hit is not None:
+            if warnings is not None:
+                warnings.extend(hit[1])
+            return hit[0]
+    found: list[str] | None = [] if collect else None
+    try:
+        header, rows, label = read_table(path, kind, sheet)
+        items = FROM_TABLE[kind](header, rows, label, warnings=found)
+    finally:
+        if warnings is not None and found:
+            warnings.extend(found)
+    if source:
+        items = tuple(item if item.source else replace(item, source=source) for item in items)
+    if entry is not None:
+        entry.store(items, found or [])
+    return items
 
 
 @lru_cache(maxsize=64)
@@ -849,8 +881,7 @@ def _load(
     if is_bundled:  # curated; tests hold them free of plausibility warnings
         items = _load_bundled(kind, str(path), provenance.source)
         return items, _identified(provenance, str(ref).strip(), path, None, True)
-    header, rows, label = read_table(path, kind, sheet)
-    items = FROM_TABLE[kind](header, rows, label, warnings=warnings)
+    items = _parsed(kind, path, sheet, "", warnings, collect=True)
     return items, _identified(provenance, str(ref).strip(), path, sheet, False)
 
 

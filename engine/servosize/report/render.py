@@ -776,21 +776,13 @@ def _bytecode_cache() -> jinja2.BytecodeCache | None:
     Compiling the report's templates costs ~0.1 s of CPU in every new process (issue 16); the
     cache keeps the compiled code keyed by template name and a checksum of the template's
     source, so an edited or overriding template is compiled afresh. It holds marshalled code:
-    used only in a folder of this user's that nobody else can write (as pint's cache,
-    ``servosize.units``). ``SERVOSIZE_NO_TEMPLATE_CACHE`` set to anything turns it off.
+    used only in a folder of this user's that nobody else can write (``servosize.user_cache``,
+    as pint's cache). ``SERVOSIZE_NO_TEMPLATE_CACHE`` set to anything turns it off.
     """
-    if os.environ.get("SERVOSIZE_NO_TEMPLATE_CACHE"):
-        return None
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    folder = os.path.join(base, "servosize", "jinja")
-    try:
-        os.makedirs(folder, mode=0o700, exist_ok=True)
-        st = os.stat(folder)
-    except OSError:
-        return None
-    if st.st_uid != os.getuid() or st.st_mode & 0o022 or not os.access(folder, os.W_OK):
-        return None
-    return jinja2.FileSystemBytecodeCache(folder)
+    from servosize.user_cache import private_folder
+
+    folder = private_folder("jinja", "SERVOSIZE_NO_TEMPLATE_CACHE")
+    return None if folder is None else jinja2.FileSystemBytecodeCache(str(folder))
 
 
 @functools.lru_cache(maxsize=8)
