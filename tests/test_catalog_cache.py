@@ -42,6 +42,11 @@ def cache_home(tmp_path, monkeypatch):
     loader._load_bundled.cache_clear()
 
 
+def _catalog_files(folder: Path) -> list[Path]:
+    """The cached catalogs in ``folder`` (not the cached index of the bundled catalogs)."""
+    return [p for p in folder.glob("*.json") if b'"class":' in p.read_bytes()]
+
+
 def _no_parse(monkeypatch):
     """Make any parse fail: what loads afterwards comes from the cache."""
 
@@ -67,11 +72,11 @@ def test_every_bundled_catalog_from_the_cache_equals_the_parse(kind, cache_home,
     names = loader.bundled(kind)
     monkeypatch.setenv(cache.OFF_ENV, "1")
     parsed = {n: LOAD[kind](n) for n in names}
-    assert not cache_home.exists()  # off: no folder, no file
+    assert not cache_home.exists() or _catalog_files(cache_home) == []  # off: no catalog stored
     monkeypatch.delenv(cache.OFF_ENV)
     loader._load_bundled.cache_clear()
     stored = {n: LOAD[kind](n) for n in names}  # misses: parsed and stored
-    assert len(list(cache_home.glob("*.json"))) == len(names)
+    assert len(_catalog_files(cache_home)) == len(names)
     loader._load_bundled.cache_clear()
     _no_parse(monkeypatch)
     for n in names:
@@ -90,7 +95,7 @@ def test_a_catalog_file_with_warnings_hits_and_shows_them_again(cache_home, tmp_
     assert any("Colour" in w for w in first) and any("M_0" in w for w in first)  # both kinds of warning
     assert motors[0].price == 812.5 and motors[0].price_currency == "EUR"
     assert motors[0].omega_n_rad_s == 3000 * 2 * 3.141592653589793 / 60  # rpm -> rad/s, pint's factor
-    assert len(list(cache_home.glob("*.json"))) == 1
+    assert len(_catalog_files(cache_home)) == 1
     _no_parse(monkeypatch)
     again: list[str] = []
     hit, hit_prov = loader.load_motors(str(path), warnings=again)
@@ -108,7 +113,7 @@ def test_a_changed_byte_misses(cache_home, tmp_path):
     motors, prov = loader.load_motors(str(path))
     assert motors[0].M_n_nm == 7.8
     assert prov.sha256 == loader._sha256_cached(str(path.resolve()), path.stat().st_size, path.stat().st_mtime_ns)
-    assert len(list(cache_home.glob("*.json"))) == 2
+    assert len(_catalog_files(cache_home)) == 2
 
 
 def test_a_changed_parsing_code_misses(cache_home, tmp_path, monkeypatch):
@@ -139,7 +144,7 @@ def test_a_corrupt_cache_file_is_ignored_and_written_again(damage, cache_home, t
     path = tmp_path / "motors.csv"
     path.write_text(CSV, encoding="utf-8")
     motors, _ = loader.load_motors(str(path))
-    (entry,) = cache_home.glob("*.json")
+    (entry,) = _catalog_files(cache_home)
     good = entry.read_bytes()
     entry.write_bytes(damage(good))
     again, _ = loader.load_motors(str(path))
@@ -154,7 +159,7 @@ def test_a_foreign_cache_file_is_ignored(cache_home, tmp_path):
     other = tmp_path / "gear.csv"
     other.write_text("Name,ratio\nG1,5\n", encoding="utf-8")
     loader.load_gearboxes(str(other))
-    (foreign,) = cache_home.glob("*.json")
+    (foreign,) = _catalog_files(cache_home)
     target = cache.entry("motors", path, None, "", True)
     target.file.write_bytes(foreign.read_bytes())
     assert target.load() is None
@@ -173,7 +178,7 @@ def test_a_folder_others_can_write_is_not_used(cache_home, tmp_path):
         for p in cache_home.glob("*.json"):
             p.unlink()
         loader.load_motors(str(path))
-        assert list(cache_home.glob("*.json")) == []
+        assert _catalog_files(cache_home) == []
     finally:
         os.chmod(cache_home, 0o700)
 
@@ -184,6 +189,7 @@ def test_the_off_switch(cache_home, tmp_path, monkeypatch):
     monkeypatch.setenv(cache.OFF_ENV, "1")
     assert cache.entry("motors", path, None, "", True) is None
     loader.load_motors(str(path))
+    cache.parsed_toml(loader.bundled_dir() / "index.toml")
     assert not cache_home.exists()
 
 
@@ -199,7 +205,7 @@ def test_a_table_with_errors_is_never_cached_and_reports_the_same(cache_home, tm
         found.append(([(p.place, p.found, p.expected, p.message) for p in exc.value.problems], warnings))
     assert found[0] == found[1] and len(found[0][0]) == 2
     assert any("Colour" in w for w in found[1][1])  # the warnings found before the error still reach the caller
-    assert not cache_home.exists() or list(cache_home.glob("*.json")) == []
+    assert not cache_home.exists() or _catalog_files(cache_home) == []
 
 
 def test_an_xlsx_catalog_and_its_sheet(cache_home, tmp_path, monkeypatch):
@@ -225,7 +231,7 @@ def test_cache_files_are_json_and_private(cache_home, tmp_path):
     path = tmp_path / "motors.csv"
     path.write_text(CSV, encoding="utf-8")
     loader.load_motors(str(path))
-    (entry,) = cache_home.glob("*.json")
+    (entry,) = _catalog_files(cache_home)
     head, body = entry.read_bytes().split(b"\n", 1)
     header = json.loads(head)
     assert header["format"] == cache.FORMAT and header["key"] == entry.stem
@@ -246,7 +252,7 @@ def test_a_value_json_cannot_give_back_exactly_is_not_stored(cache_home, tmp_pat
         p.unlink()
     assert entry.store([replace(item, eta=float("nan"))], []) is False
     assert entry.store([replace(item, eta=(0.9,))], []) is False  # would come back a list
-    assert list(cache_home.glob("*.json")) == []
+    assert _catalog_files(cache_home) == []
     assert entry.store([item], []) is True
 
 
@@ -256,7 +262,7 @@ def test_old_entries_are_pruned(cache_home, tmp_path, monkeypatch):
         path = tmp_path / f"g{k}.csv"
         path.write_text(f"Name,ratio\nG{k},5\n", encoding="utf-8")
         loader.load_gearboxes(str(path))
-    assert len(list(cache_home.glob("*.json"))) == 3
+    assert len(_catalog_files(cache_home)) == 3
 
 
 def test_loading_from_a_warm_cache_imports_no_pydantic(cache_home, tmp_path):
@@ -276,3 +282,34 @@ def test_loading_from_a_warm_cache_imports_no_pydantic(cache_home, tmp_path):
         assert proc.returncode == 0, proc.stderr
         out.append(next(x for x in proc.stdout.splitlines() if x.startswith("@@")))
     assert out == ["@@ True True False", "@@ False False False"]
+
+
+def test_the_bundled_index_from_the_cache_equals_tomllib(cache_home, tmp_path, monkeypatch):
+    import tomllib
+
+    index = loader.bundled_dir() / "index.toml"
+    with open(index, "rb") as fh:
+        expected = tomllib.load(fh)
+    assert cache.parsed_toml(index) == expected  # miss: parsed and stored
+    assert len(list(cache_home.glob("*.json"))) == 1
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("parsed although the cache holds the index")
+
+    monkeypatch.setattr(tomllib, "loads", refuse)
+    hit = cache.parsed_toml(index)
+    assert cache._same_tree(hit, expected)  # every key and value, type and value
+    monkeypatch.undo()
+    # a changed byte misses; TOML errors are tomllib's, as without the cache
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    copy = tmp_path / "index.toml"
+    copy.write_bytes(index.read_bytes().replace(b'motors = "thesis-elau-sh"', b'motors = "thesis-elau-sh100"', 1))
+    assert cache.parsed_toml(copy)["defaults"]["motors"] == "thesis-elau-sh100"
+    copy.write_text("a = = 1\n", encoding="utf-8")
+    with pytest.raises(tomllib.TOMLDecodeError):
+        cache.parsed_toml(copy)
+    # a TOML date has no JSON form: parsed every time, never stored
+    n = len(list(cache_home.glob("*.json")))
+    copy.write_text("[d]\nwhen = 2017-05-01\n", encoding="utf-8")
+    assert str(cache.parsed_toml(copy)["d"]["when"]) == "2017-05-01"
+    assert len(list(cache_home.glob("*.json"))) == n

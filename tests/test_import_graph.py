@@ -186,11 +186,14 @@ def test_run_on_a_warm_catalog_cache_builds_no_pydantic_row_model(tmp_path, monk
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     monkeypatch.delenv(cache.OFF_ENV, raising=False)
     loader._load_bundled.cache_clear()
+    loader._index_cached.cache_clear()
     try:
         loader.load_catalogs("thesis-elau-sh", "thesis-bnr-8g", "thesis-bnr-8bvi")  # misses: stored
     finally:
         loader._load_bundled.cache_clear()
-    assert len(list((tmp_path / "xdg" / "servosize" / "catalogs").glob("*.json"))) == 3
+        loader._index_cached.cache_clear()
+    # the three catalogs and the parsed catalogs/index.toml
+    assert len(list((tmp_path / "xdg" / "servosize" / "catalogs").glob("*.json"))) == 4
     names = (*HEAVY, "servosize.catalogs.schema", "servosize.catalogs.cache")
     loaded = _loaded_after(_cli("run", str(EXAMPLE), "--out", str(tmp_path), "--no-report"), names)
     assert (tmp_path / "thesis-case-study.results.json").exists()

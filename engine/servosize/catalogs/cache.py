@@ -26,6 +26,10 @@ Where: ``$XDG_CACHE_HOME/servosize/catalogs`` under the ownership rule of
 temporary file in that folder and ``os.replace`` (no fsync: a cache lost on power failure is
 rebuilt, a torn file fails its checksum). At most ``MAX_ENTRIES`` files are kept, oldest
 removed first. ``SERVOSIZE_NO_CATALOG_CACHE`` set to anything turns the cache off.
+
+The index of the bundled catalogs (``catalogs/index.toml``, 40 kB of TOML: ~5 ms of tomllib per
+process) is kept the same way (``parsed_toml``), keyed by its bytes, ``FORMAT`` and the Python
+version (tomllib is the standard library's), stored only when JSON gives it back exactly.
 """
 
 from __future__ import annotations
@@ -43,7 +47,7 @@ from typing import Any
 from servosize.spec import GearboxSpec, InverterSpec, MotorSpec
 from servosize.user_cache import private_folder
 
-__all__ = ["FORMAT", "OFF_ENV", "Entry", "entry"]
+__all__ = ["FORMAT", "OFF_ENV", "Entry", "entry", "parsed_toml"]
 
 FORMAT = 1
 """Version of the cache's layout and of what a cached catalog holds; raise it when either changes."""
@@ -99,22 +103,10 @@ class Entry:
 
     def load(self) -> tuple[tuple[Any, ...], list[str]] | None:
         """The cached specs and warnings, or None (no entry, or a corrupt or foreign file)."""
+        body = _read(self.file, self.key)
         try:
-            data = self.file.read_bytes()
-        except OSError:
-            return None
-        try:
-            head, _, body = data.partition(b"\n")
-            header = json.loads(head)
-            if (
-                not isinstance(header, dict)
-                or header.get("format") != FORMAT
-                or header.get("key") != self.key
-                or header.get("sha256") != hashlib.sha256(body).hexdigest()
-            ):
-                return None
-            return _decode(self.kind, json.loads(body))
-        except (ValueError, TypeError, KeyError):  # not JSON, or not the layout: ignored, rewritten on the miss
+            return None if body is None else _decode(self.kind, body)
+        except (ValueError, TypeError, KeyError):  # not the layout: ignored, rewritten on the miss
             return None
 
     def store(self, items: Sequence[Any], warnings: Sequence[str]) -> bool:
@@ -131,9 +123,7 @@ class Entry:
             decoded = _decode(self.kind, json.loads(body))
             if decoded is None or not _same(decoded[0], items) or decoded[1] != list(warnings):
                 return False
-            header = json.dumps({"format": FORMAT, "key": self.key, "sha256": hashlib.sha256(body).hexdigest()})
-            _write(self.file, header.encode() + b"\n" + body)
-            _prune(self.folder)
+            _store(self.file, self.key, body)
         except (OSError, ValueError, TypeError):
             return False
         return True
@@ -165,6 +155,77 @@ def entry(kind: str, path: Path, sheet: str | None, source: str, collect: bool) 
         return None
     ident = json.dumps([code_identity(), kind, digest, Path(path).name, sheet, source, collect])
     return Entry(folder, hashlib.sha256(ident.encode()).hexdigest(), kind, Path(path), digest)
+
+
+def parsed_toml(path: Path) -> dict[str, Any]:
+    """``tomllib.load`` of a file, through the cache when it is on (same result, same errors).
+
+    The bytes hashed are the bytes parsed; a miss parses them with ``tomllib.loads`` (what
+    ``tomllib.load`` does) and stores the result when JSON gives it back exactly (a TOML date,
+    which JSON has not, is never stored).
+    """
+    import tomllib
+
+    with open(path, "rb") as fh:
+        data = fh.read()
+    folder = private_folder("catalogs", OFF_ENV)
+    if folder is None:
+        return tomllib.loads(data.decode())
+    import sys
+
+    digest = hashlib.sha256(data).hexdigest()
+    ident = json.dumps(["toml", FORMAT, sys.version, Path(path).name, digest])
+    key = hashlib.sha256(ident.encode()).hexdigest()
+    target = folder / f"{key}.json"
+    body = _read(target, key)
+    if isinstance(body, dict) and isinstance(body.get("toml"), dict):
+        return body["toml"]
+    parsed = tomllib.loads(data.decode())
+    try:
+        text = json.dumps({"toml": parsed}, allow_nan=False, ensure_ascii=False, separators=(",", ":")).encode()
+        if _same_tree(json.loads(text)["toml"], parsed):
+            _store(target, key, text)
+    except (OSError, ValueError, TypeError):  # a date or an unwritable folder: parsed each time
+        pass
+    return parsed
+
+
+def _same_tree(a: Any, b: Any) -> bool:
+    """Equal in type and value at every level (JSON would turn a tuple into a list, 1.0 stays 1.0)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same_tree(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_same_tree(x, y) for x, y in zip(a, b, strict=True))
+    return bool(a == b)
+
+
+def _read(target: Path, key: str) -> Any:
+    """The JSON body of a cache file whose header names ``key`` and whose checksum fits, or None."""
+    try:
+        data = target.read_bytes()
+    except OSError:
+        return None
+    try:
+        head, _, body = data.partition(b"\n")
+        header = json.loads(head)
+        if (
+            not isinstance(header, dict)
+            or header.get("format") != FORMAT
+            or header.get("key") != key
+            or header.get("sha256") != hashlib.sha256(body).hexdigest()
+        ):
+            return None
+        return json.loads(body)
+    except (ValueError, TypeError):  # not JSON (torn, overwritten): ignored, rewritten on the miss
+        return None
+
+
+def _store(target: Path, key: str, body: bytes) -> None:
+    header = json.dumps({"format": FORMAT, "key": key, "sha256": hashlib.sha256(body).hexdigest()})
+    _write(target, header.encode() + b"\n" + body)
+    _prune(target.parent)
 
 
 def _file_digest(path: Path) -> str | None:

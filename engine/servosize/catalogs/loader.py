@@ -631,8 +631,9 @@ def read_table(path: Path, kind: Kind, sheet: str | None = None) -> tuple[list[A
 
 @lru_cache(maxsize=1)
 def _index_cached(folder: str) -> dict[str, Any]:
-    with open(Path(folder) / "index.toml", "rb") as fh:
-        return tomllib.load(fh)
+    from servosize.catalogs import cache  # the parsed index kept on disk (~5 ms of tomllib per process)
+
+    return cache.parsed_toml(Path(folder) / "index.toml")
 
 
 def _index() -> dict[str, Any]:
