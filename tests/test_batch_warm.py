@@ -3,6 +3,8 @@
 - ``servosize.batch.warm`` imported in a fresh interpreter (as the fork server does): nothing
   fails, no thread is started, the report's and the catalogs' per-process caches are built and
   the heap is frozen (``gc.freeze``) for the workers forked after it;
+- the report's figure pool holds one figure per kind (``report.pool.warm_up``) and a process forked
+  from the server draws with it, with no font file of the server open;
 - ``report.render.warm_up`` changes no report: the HTML and every asset (figures, CSS) are
   byte-identical before and after it;
 - a warm worker's ``Outcome`` carries its CPU time, its wait for work and which of its
@@ -23,14 +25,56 @@ import pytest
 
 from test_batch_helpers import make_workbook, stable_engine_hash, tiny_sizer  # noqa: F401 (autouse fixture)
 
+
+def pool_warm_up_kinds() -> list[tuple[str, object]]:
+    from servosize.report.pool import _warm_up_figures
+
+    return _warm_up_figures()
+
+
 ENGINE = Path(__file__).resolve().parents[1] / "engine"
 
 _PROBE = """
 import gc, json, os, threading
 import servosize.batch.warm as warm
 from servosize.catalogs.schema import COLUMNS, row_model
-from servosize.report import render
+from servosize.report import pool, raster, render
+
+
+def font_files():
+    out = []
+    for fd in os.listdir("/proc/self/fd"):
+        try:
+            target = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            continue
+        if target.lower().endswith((".ttf", ".otf", ".ttc", ".pfb", ".afm")):
+            out.append(target)
+    return out
+
+
+read, write = os.pipe()
+child = os.fork()
+if child == 0:  # a worker: forked from here without exec, draws a figure, sees no thread and no font file
+    os.close(read)
+    from servosize.report import figures
+    fonts_at_fork = font_files()
+    with figures.fixed_titles(), figures.reused():
+        fig = dict(pool._warm_up_figures())["objective"]()
+    reused = fig is {key[0]: e.fig for key, e in pool._pool().items()}["objective"]
+    png = figures.figure_bytes(fig)
+    os.write(write, json.dumps({"fonts": fonts_at_fork, "reused": reused, "png": len(png) > 1000,
+                                "tasks": len(os.listdir("/proc/self/task"))}).encode())
+    os._exit(0)
+os.close(write)
+with os.fdopen(read) as fh:
+    in_child = json.loads(fh.read())
+os.waitpid(child, 0)
 print(json.dumps({
+    "in_child": in_child,
+    "pool_kinds": sorted(key[0] for key in pool._pool()),
+    "pool_busy": any(e.busy for e in pool._pool().values()),
+    "text_cache": sum(len(c["glyphs"]) for c in raster._CACHES.values()),
     "failed": warm.FAILED,
     "frozen": warm.FROZEN,
     "freeze_count": gc.get_freeze_count(),
@@ -59,6 +103,16 @@ def test_fork_server_warm_up_is_complete_single_threaded_and_frozen() -> None:
         assert probe["tasks"] == 1  # no native thread either: fork() copies only the calling thread
     assert probe["row_models"] == probe["kinds"] == 3
     assert probe["font_config"] and probe["environments"] == 1
+    # the report's figure pool and text cache warmed once here (pool.warm_up), figures given back
+    assert probe["pool_kinds"] == sorted(k for k, _ in pool_warm_up_kinds())
+    assert not probe["pool_busy"] and probe["text_cache"] > 50
+    # a process forked from it uses the warmed figure, holds no font file open (Matplotlib drops its
+    # FT2Font cache after a fork: those faces share the server's FreeType library) and no thread
+    child = probe["in_child"]
+    assert child["reused"] and child["png"]
+    assert child["fonts"] == []
+    if sys.platform == "linux":
+        assert child["tasks"] == 1
 
 
 @pytest.mark.timeout(300)

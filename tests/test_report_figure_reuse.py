@@ -10,12 +10,14 @@ figure draws on ``raster.ReportCanvas`` (text measured and rasterised once per p
   bytes as a fresh figure of that dataset, both ways round, and the re-used figure holds only the
   second dataset's artists (the classic state leak of figure re-use);
 - the second axis of a report gets figures equal to those of a report of that axis alone, and two
-  renders of the same input give byte-identical PNGs, caches warm or emptied.
+  renders of the same input give byte-identical PNGs, caches warm or emptied;
+- a pool warmed by ``pool.warm_up`` (the batch's fork server) draws every kind as a fresh figure.
 """
 
 from __future__ import annotations
 
 import io
+import threading
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -27,7 +29,7 @@ from matplotlib.font_manager import FontProperties
 from PIL import Image
 
 from outcome_fixtures import make_axis, make_outcome
-from servosize.report import figures, raster
+from servosize.report import figures, pool, raster
 from servosize.report.machine import machine_figure
 from servosize.report.motion_opt import motion_figure
 from servosize.report.pdf_images import png_idat
@@ -363,3 +365,50 @@ def test_discrete_figure_one_line_per_symbol_has_the_pixels_of_one_line_per_moto
         new = np.asarray(Image.open(io.BytesIO(_png(lambda case=case: figures.discrete_figure(case)))))
         old = np.asarray(Image.open(io.BytesIO(_png(lambda case=case: _discrete_one_line_per_symbol(case)))))
         assert np.array_equal(new, old)
+
+
+WARMED_KINDS = (
+    "candidates",
+    "continuous",
+    "discrete",
+    "efficiency",
+    "envelope",
+    "fits",
+    "objective",
+    "profiles",
+    "thermal",
+)
+
+
+@pytest.mark.timeout(300)
+def test_pool_warmed_up_draws_every_kind_as_a_fresh_figure() -> None:
+    """A pool warmed by ``pool.warm_up`` (as the batch's fork server does) hands out figures that draw
+    each dataset with the bytes of a fresh figure, hold only that dataset's artists, and are the
+    warmed figures themselves (the warm-up did fill the pool)."""
+    fresh = {k: (_png(DATASETS[k][1]), _artists(DATASETS[k][1]())) for k in WARMED_KINDS}
+    seen: dict[str, object] = {}
+
+    def in_a_new_thread() -> None:  # a thread of its own: an empty pool, as in a new process
+        assert pool._pool() == {}
+        seen["failed"] = pool.warm_up()
+        warmed = {key[0]: e.fig for key, e in pool._pool().items()}
+        seen["warmed"] = sorted(warmed)
+        assert not any(e.busy for e in pool._pool().values())  # every figure given back
+        with figures.reused():
+            for kind in WARMED_KINDS:
+                fig = DATASETS[kind][1]()
+                seen[kind] = (fig is warmed.get(kind), _artists(fig), figures.figure_bytes(fig))
+        pool.clear()
+        seen["cleared"] = pool._pool() == {}
+
+    thread = threading.Thread(target=in_a_new_thread)
+    thread.start()
+    thread.join()
+    assert seen["failed"] == []
+    assert seen["warmed"] == sorted(WARMED_KINDS)
+    for kind in WARMED_KINDS:
+        reused, artists, png = seen[kind]
+        assert reused, kind  # the warmed figure was handed out (same subplot grid as the dataset's)
+        assert artists == fresh[kind][1], kind  # nothing of the synthetic warm-up data left in it
+        assert png == fresh[kind][0], kind
+    assert seen["cleared"]

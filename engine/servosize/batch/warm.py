@@ -13,7 +13,10 @@ Then what the first workbook of every process would otherwise build (``warm_cach
 pydantic models of the catalog rows (``catalogs.schema.row_model``, derived from the code
 only; the catalogs themselves are still read by each worker, so a catalog edited between two
 batches of ``watch`` is read afresh) and the report's templates, fonts and first WeasyPrint
-layout (``servosize.report.render.warm_up``). Last, ``gc.freeze()``: everything the server
+layout (``servosize.report.render.warm_up``), and one figure of every kind a one-axis report
+draws, in the report's figure pool and text cache (``servosize.report.pool.warm_up``: without it
+each fresh worker built them on its first report, ~0.8 s CPU, and workers are replaced every 25
+workbooks). Last, ``gc.freeze()``: everything the server
 holds moves to the collector's permanent generation, so a worker's full collections neither
 walk those ~2 x 10^5 objects (CPU per workbook) nor write to their pages (which would copy
 every page shared with the server, copy-on-write): the remedy the ``gc`` documentation gives
@@ -113,6 +116,12 @@ def warm_caches() -> list[str]:
         warm_report()
     except Exception:
         failed.append("servosize.report.render.warm_up")
+    try:
+        from servosize.report.pool import warm_up as warm_figures
+
+        failed += [f"servosize.report.pool.warm_up:{kind}" for kind in warm_figures()]
+    except Exception:
+        failed.append("servosize.report.pool.warm_up")
     return failed
 
 

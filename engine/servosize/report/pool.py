@@ -41,7 +41,7 @@ from matplotlib.figure import Figure
 
 from servosize.report.raster import ReportCanvas
 
-__all__ = ["figure_axes", "release", "reused"]
+__all__ = ["clear", "figure_axes", "release", "reused", "warm_up"]
 
 _ACTIVE: ContextVar[bool] = ContextVar("servosize_report_reuse_figures", default=False)
 _LOCAL = threading.local()
@@ -175,3 +175,126 @@ def release(fig: Figure) -> None:
         if e.fig is fig:
             e.busy = False
             return
+
+
+def clear() -> None:
+    """Forget this thread's pooled figures (the next use of each kind builds a new one)."""
+    _pool().clear()
+
+
+WARM_UP_FIT_PANELS = 7
+"""Panels of the fits figure ``warm_up`` draws: 3 x 3 grid, the one of the bundled catalogs' 7 fits."""
+
+
+def _warm_up_figures() -> list[tuple[str, Any]]:
+    """(kind, figure maker) for every kind a one-axis report draws, on tiny synthetic data.
+
+    The labels and units are the report's own (profile headers as the pipeline names them, the
+    fits' axis labels), so the strings the text cache rasterises here are those of real reports.
+    The multi-axis kinds (machine bus, motion optimisation, Pareto front) are left out: a report
+    draws them only for machines, motion-law optimisation or trade-off studies.
+    """
+    from servosize.report import figures
+    from servosize.results import ContinuousPlot, Curve, Envelope
+
+    t = np.linspace(0.0, 1.0, 40)
+    s = np.sin(2 * np.pi * t)
+    profiles = {
+        "t [s]": t,
+        "omega_m [rad/s]": 200.0 * s,
+        "M [N m]": 3.0 * np.cos(2 * np.pi * t),
+        "I [A]": 2.0 * s,
+        "P_m [W]": 600.0 * s * np.cos(2 * np.pi * t),
+        "P_Cu [W]": 10.0 * s**2,
+        "P_el [W]": 600.0 * s + 10.0,
+        "T_w [C]": 40.0 + 20.0 * t,
+        "T_h [C]": 40.0 + 5.0 * t,
+    }
+    w = np.linspace(0.0, 600.0, 12)
+    m = np.linspace(-9.0, 9.0, 10)
+    eta = 0.5 + 0.45 * np.outer(1.0 - np.abs(m) / 10.0, w / 600.0)
+    env = Envelope(
+        motor="M-1",
+        speed_rad_s=w,
+        continuous_torque_nm=6.0 - 2.0 * (w / 600.0) ** 2,
+        peak_torque_nm=np.full_like(w, 9.0),
+        cycle_speed_rad_s=profiles["omega_m [rad/s]"],
+        cycle_torque_nm=profiles["M [N m]"],
+        rms_speed_rad_s=141.0,
+        rms_torque_nm=2.1,
+        map_speed_rad_s=w,
+        map_torque_nm=m,
+        eta_map=eta,
+    )
+    ratings = {"M_n_nm": 5.0, "omega_n_rad_s": 300.0, "M_max_nm": 9.0, "omega_max_rad_s": 600.0}
+    sweep = [
+        {"motor": f"M-{k}", "gearbox": "G-1", "beta": 2.0 + k, "feasible": True, "objective": 10.0 + k}
+        for k in range(3)
+    ]
+    discrete = [
+        {"motor": f"M-{k}", "feasible": True, "beta_min": 1.0 + k, "beta_max": 4.0 + k, "beta_rms": 2.0 + k,
+         "beta_e_mot": 2.1 + k, "beta_e_mot_linear": 2.2 + k, "beta_e_tot": 2.3 + k, "beta_peak": 2.4 + k}
+        for k in range(3)
+    ]  # fmt: skip
+    beta = np.linspace(1.0, 10.0, 9)
+    curves = [
+        Curve(f"M-{k} + ideal gearbox", beta, (beta - 4.0 - k) ** 2 + 5.0, "beta [-]", "E_tot [J]") for k in (0, 1)
+    ]
+    alpha = np.linspace(0.0, 1.0, 8)
+    value = np.add.outer((beta - 4.0) ** 2, 10.0 * alpha)
+    fits = [
+        Curve(f"p{k} (polynomial 2)", alpha, 1.0 + alpha**2 * k, "alpha [-]", "J_m [kg m^2]")
+        for k in range(WARM_UP_FIT_PANELS)
+    ]
+    plot = ContinuousPlot(
+        objective="total_energy",
+        alpha=alpha,
+        beta=beta,
+        value=value,
+        feasible=value < 30.0,
+        minima=[(0.1, 4.0, 5.0)],
+        optimum=(0.1, 4.0, 5.0),
+        catalog_points=[(0.2, 3.0), (0.6, 5.0)],
+        fits=fits,
+        fit_points=fits,
+    )
+    thermal = {"model": {"T_max_c": 155.0}, "ambient_temperature_c": 40.0}
+    return [
+        ("profiles", lambda: figures.profiles_figure(profiles)),
+        ("envelope", lambda: figures.envelope_figure(env, ratings)),
+        ("thermal", lambda: figures.thermal_figure(profiles, thermal)),
+        ("candidates", lambda: figures.candidates_figure(sweep, "objective [J]", sweep[0])),
+        ("efficiency", lambda: figures.efficiency_figure(env)),
+        ("discrete", lambda: figures.discrete_figure(discrete)),
+        ("objective", lambda: figures.objective_figure(curves, "E_tot [J]")),
+        ("continuous", lambda: figures.continuous_figure(plot, "E_tot [J]")),
+        ("fits", lambda: figures.fits_figure(plot.fits, plot.fit_points)),
+    ]
+
+
+def warm_up() -> list[str]:
+    """Draw every kind of a one-axis report once into this thread's pool; return the kinds that failed.
+
+    For a process that renders many reports (the batch's fork server, ``servosize.batch.warm``):
+    each kind's pooled figure, its Axes and tick objects, and the text cache's (``report.raster``)
+    entries for the report's fixed strings are built here instead of on the first report of every
+    worker. Each figure is drawn exactly as a report draws it (``figures.fixed_titles`` and
+    ``reused`` around the figure function, then ``figures.figure_bytes``, which encodes the PNG at
+    the report's resolution and gives the figure back to the pool), and the encoded bytes are
+    dropped (the fits memo is not touched). A report drawn after it has the same bytes as without
+    it (tests/test_report_figure_reuse.py). Starts no thread and leaves no file open.
+    """
+    from servosize.report import figures
+
+    failed = []
+    for kind, make in _warm_up_figures():
+        try:
+            with figures.fixed_titles(), reused():
+                fig = make()
+            if fig is None:
+                failed.append(kind)
+                continue
+            figures.figure_bytes(fig)
+        except Exception:  # a warm-up is an optimisation: the report itself reports a failing figure
+            failed.append(kind)
+    return failed
