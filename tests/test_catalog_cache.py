@@ -265,6 +265,19 @@ def test_old_entries_are_pruned(cache_home, tmp_path, monkeypatch):
     assert len(_catalog_files(cache_home)) == 3
 
 
+def test_a_temporary_file_of_a_killed_writer_is_removed_after_an_hour(cache_home, tmp_path):
+    path = tmp_path / "g.csv"
+    path.write_text("Name,ratio\nG1,5\n", encoding="utf-8")
+    loader.load_gearboxes(str(path))
+    old, new = cache_home / ".abc.old.tmp", cache_home / ".abc.new.tmp"
+    old.write_bytes(b"half")
+    new.write_bytes(b"half")
+    os.utime(old, (old.stat().st_atime - 7200, old.stat().st_mtime - 7200))
+    path.write_text("Name,ratio\nG1,6\n", encoding="utf-8")
+    loader.load_gearboxes(str(path))  # a miss stores, and tidies up
+    assert not old.exists() and new.exists()
+
+
 def test_loading_from_a_warm_cache_imports_no_pydantic(cache_home, tmp_path):
     """On a hit the pydantic row models (``catalogs.schema``) are neither built nor imported."""
     import subprocess

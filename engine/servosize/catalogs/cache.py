@@ -304,8 +304,17 @@ def _write(target: Path, data: bytes) -> None:
 
 
 def _prune(folder: Path) -> None:
-    """Keep the newest ``MAX_ENTRIES`` cache files."""
-    files = [p for p in folder.iterdir() if p.suffix == ".json"]
+    """Keep the newest ``MAX_ENTRIES`` cache files; remove temporary files left for an hour (a killed writer)."""
+    import time
+
+    files = []
+    for p in folder.iterdir():
+        if p.suffix == ".json":
+            files.append(p)
+        elif p.suffix == ".tmp":
+            with contextlib.suppress(OSError):
+                if time.time() - p.stat().st_mtime > 3600:
+                    p.unlink()
     if len(files) <= MAX_ENTRIES:
         return
     files.sort(key=lambda p: p.stat().st_mtime_ns)
