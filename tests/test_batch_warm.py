@@ -3,8 +3,9 @@
 - ``servosize.batch.warm`` imported in a fresh interpreter (as the fork server does): nothing
   fails, no thread is started, the report's and the catalogs' per-process caches are built and
   the heap is frozen (``gc.freeze``) for the workers forked after it;
-- the report's figure pool holds one figure per kind (``report.pool.warm_up``) and a process forked
-  from the server draws with it, with no font file of the server open;
+- with ``SERVOSIZE_WARM_REPORT_FIGURES=1`` the report's figure pool holds one figure per kind
+  (``report.pool.warm_up``) and a process forked from the server draws with it (by default it is
+  empty); the forked process has no font file of the server open;
 - ``report.render.warm_up`` changes no report: the HTML and every asset (figures, CSS) are
   byte-identical before and after it;
 - a warm worker's ``Outcome`` carries its CPU time, its wait for work and which of its
@@ -59,9 +60,10 @@ if child == 0:  # a worker: forked from here without exec, draws a figure, sees 
     os.close(read)
     from servosize.report import figures
     fonts_at_fork = font_files()
+    warmed = {key[0]: e.fig for key, e in pool._pool().items()}
     with figures.fixed_titles(), figures.reused():
         fig = dict(pool._warm_up_figures())["objective"]()
-    reused = fig is {key[0]: e.fig for key, e in pool._pool().items()}["objective"]
+    reused = fig is warmed.get("objective")
     png = figures.figure_bytes(fig)
     os.write(write, json.dumps({"fonts": fonts_at_fork, "reused": reused, "png": len(png) > 1000,
                                 "tasks": len(os.listdir("/proc/self/task"))}).encode())
@@ -89,9 +91,11 @@ print(json.dumps({
 
 
 @pytest.mark.timeout(180)
-def test_fork_server_warm_up_is_complete_single_threaded_and_frozen() -> None:
+@pytest.mark.parametrize("figures", ["1", ""])
+def test_fork_server_warm_up_is_complete_single_threaded_and_frozen(figures: str) -> None:
     env = {**os.environ, "PYTHONPATH": str(ENGINE), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
     env["MKL_NUM_THREADS"] = "1"
+    env["SERVOSIZE_WARM_REPORT_FIGURES"] = figures
     out = subprocess.run(
         [sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, check=True, timeout=170
     ).stdout
@@ -103,13 +107,16 @@ def test_fork_server_warm_up_is_complete_single_threaded_and_frozen() -> None:
         assert probe["tasks"] == 1  # no native thread either: fork() copies only the calling thread
     assert probe["row_models"] == probe["kinds"] == 3
     assert probe["font_config"] and probe["environments"] == 1
-    # the report's figure pool and text cache warmed once here (pool.warm_up), figures given back
-    assert probe["pool_kinds"] == sorted(k for k, _ in pool_warm_up_kinds())
-    assert not probe["pool_busy"] and probe["text_cache"] > 50
-    # a process forked from it uses the warmed figure, holds no font file open (Matplotlib drops its
-    # FT2Font cache after a fork: those faces share the server's FreeType library) and no thread
     child = probe["in_child"]
-    assert child["reused"] and child["png"]
+    if figures:  # asked for: the figure pool and text cache warmed once here (pool.warm_up), figures given back
+        assert probe["pool_kinds"] == sorted(k for k, _ in pool_warm_up_kinds())
+        assert not probe["pool_busy"] and probe["text_cache"] > 50
+        assert child["reused"]  # a process forked from it draws on the warmed figure
+    else:  # the default: only render.warm_up's one figure, drawn outside the pool
+        assert probe["pool_kinds"] == [] and not child["reused"]
+    # the forked process draws, holds no font file open (Matplotlib drops its FT2Font cache after a
+    # fork: those faces share the server's FreeType library) and has no other thread
+    assert child["png"]
     assert child["fonts"] == []
     if sys.platform == "linux":
         assert child["tasks"] == 1

@@ -368,6 +368,7 @@ def test_discrete_figure_one_line_per_symbol_has_the_pixels_of_one_line_per_moto
 
 
 WARMED_KINDS = (
+    "machine_bus",
     "candidates",
     "continuous",
     "discrete",

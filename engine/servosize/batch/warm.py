@@ -13,10 +13,15 @@ Then what the first workbook of every process would otherwise build (``warm_cach
 pydantic models of the catalog rows (``catalogs.schema.row_model``, derived from the code
 only; the catalogs themselves are still read by each worker, so a catalog edited between two
 batches of ``watch`` is read afresh) and the report's templates, fonts and first WeasyPrint
-layout (``servosize.report.render.warm_up``), and one figure of every kind a one-axis report
-draws, in the report's figure pool and text cache (``servosize.report.pool.warm_up``: without it
-each fresh worker built them on its first report, ~0.8 s CPU, and workers are replaced every 25
-workbooks). Last, ``gc.freeze()``: everything the server
+layout (``servosize.report.render.warm_up``). With ``SERVOSIZE_WARM_REPORT_FIGURES=1`` in the
+environment of the batch (the fork server inherits it) also one figure of every kind a one-axis
+report draws, in the report's figure pool and text cache (``servosize.report.pool.warm_up``). It
+is off by default, as measured (bench/RESULTS.md, issue 16, w16g): it adds 1.0-1.3 s CPU to the
+fork server's start, which comes before any worker can start, and saves 0.3-0.35 s CPU on the
+first workbook of each fresh worker; a ``servosize batch`` of 50 on 2 workers has 2-4 fresh
+workers (25 workbooks each): at best even in CPU, and later in wall time, as the server's start
+is serial and the workers' savings are spread over the cores. It pays where one fork server serves many fresh workers: a
+``watch`` service over many rounds, or many workers. Last, ``gc.freeze()``: everything the server
 holds moves to the collector's permanent generation, so a worker's full collections neither
 walk those ~2 x 10^5 objects (CPU per workbook) nor write to their pages (which would copy
 every page shared with the server, copy-on-write): the remedy the ``gc`` documentation gives
@@ -27,9 +32,13 @@ from __future__ import annotations
 
 import gc
 import importlib
+import os
 import pkgutil
 
 SKIPPED = ("servosize.batch", "servosize.cli")
+
+ENV_WARM_FIGURES = "SERVOSIZE_WARM_REPORT_FIGURES"
+"""Set to anything but "" or "0": the fork server also warms the report's figure pool (module doc)."""
 
 LIBRARIES = (
     "pint",
@@ -116,12 +125,13 @@ def warm_caches() -> list[str]:
         warm_report()
     except Exception:
         failed.append("servosize.report.render.warm_up")
-    try:
-        from servosize.report.pool import warm_up as warm_figures
+    if os.environ.get(ENV_WARM_FIGURES, "") not in ("", "0"):
+        try:
+            from servosize.report.pool import warm_up as warm_figures
 
-        failed += [f"servosize.report.pool.warm_up:{kind}" for kind in warm_figures()]
-    except Exception:
-        failed.append("servosize.report.pool.warm_up")
+            failed += [f"servosize.report.pool.warm_up:{kind}" for kind in warm_figures()]
+        except Exception:
+            failed.append("servosize.report.pool.warm_up")
     return failed
 
 

@@ -34,6 +34,7 @@ import threading
 from collections.abc import Iterator, Mapping
 from contextvars import ContextVar
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -182,19 +183,24 @@ def clear() -> None:
     _pool().clear()
 
 
-WARM_UP_FIT_PANELS = 7
-"""Panels of the fits figure ``warm_up`` draws: 3 x 3 grid, the one of the bundled catalogs' 7 fits."""
+WARM_UP_FIT_PANELS = 9
+"""Panels of the fits figure ``warm_up`` draws: the 3 x 3 grid of the bundled catalogs' 9 fits."""
 
 
 def _warm_up_figures() -> list[tuple[str, Any]]:
-    """(kind, figure maker) for every kind a one-axis report draws, on tiny synthetic data.
+    """(kind, figure maker) for every kind a one-axis report can draw, on tiny synthetic data.
+
+    Every report draws profiles, envelope, candidates, discrete, objective, continuous, fits and the
+    machine's bus (a one-axis machine); efficiency and thermal come with a motor's efficiency map and
+    a thermal model.
 
     The labels and units are the report's own (profile headers as the pipeline names them, the
     fits' axis labels), so the strings the text cache rasterises here are those of real reports.
-    The multi-axis kinds (machine bus, motion optimisation, Pareto front) are left out: a report
-    draws them only for machines, motion-law optimisation or trade-off studies.
+    Motion-law optimisation and the Pareto front are left out: a report draws them only for a
+    motion-law optimisation or a trade-off study.
     """
     from servosize.report import figures
+    from servosize.report.machine import machine_figure
     from servosize.results import ContinuousPlot, Curve, Envelope
 
     t = np.linspace(0.0, 1.0, 40)
@@ -229,12 +235,13 @@ def _warm_up_figures() -> list[tuple[str, Any]]:
     ratings = {"M_n_nm": 5.0, "omega_n_rad_s": 300.0, "M_max_nm": 9.0, "omega_max_rad_s": 600.0}
     sweep = [
         {"motor": f"M-{k}", "gearbox": "G-1", "beta": 2.0 + k, "feasible": True, "objective": 10.0 + k}
-        for k in range(3)
+        for k in range(10)  # as many as the figure shows (its y ticks are created once)
     ]
     discrete = [
-        {"motor": f"M-{k}", "feasible": True, "beta_min": 1.0 + k, "beta_max": 4.0 + k, "beta_rms": 2.0 + k,
-         "beta_e_mot": 2.1 + k, "beta_e_mot_linear": 2.2 + k, "beta_e_tot": 2.3 + k, "beta_peak": 2.4 + k}
-        for k in range(3)
+        {"motor": f"M-{k}", "feasible": True, "beta_min": 0.05 * 1.3**k, "beta_max": 20.0 * 1.3**k,
+         "beta_rms": 1.0 * 1.3**k, "beta_e_mot": 1.1 * 1.3**k, "beta_e_mot_linear": 1.2 * 1.3**k,
+         "beta_e_tot": 1.3 * 1.3**k, "beta_peak": 1.4 * 1.3**k}
+        for k in range(24)  # as many motors as the figure shows, ratios over 4 decades (log ticks)
     ]  # fmt: skip
     beta = np.linspace(1.0, 10.0, 9)
     curves = [
@@ -259,7 +266,20 @@ def _warm_up_figures() -> list[tuple[str, Any]]:
         fit_points=fits,
     )
     thermal = {"model": {"T_max_c": 155.0}, "ambient_temperature_c": 40.0}
+    p_dc = profiles["P_el [W]"]
+    bus = SimpleNamespace(  # the parts of a MachineResult that machine_figure draws (one axis' machine)
+        t_s=t,
+        p_axes_w={"X": p_dc},
+        p_bus_given_w=None,
+        p_bus_w=p_dc,
+        optimisation=None,
+        p_supply_w=np.maximum(p_dc, 0.0),
+        p_brake_w=np.maximum(-p_dc, 0.0),
+        u_bus_v=560.0 + 5.0 * s,
+        bus={"u_nom_v": 560.0, "u_max_v": 800.0},
+    )
     return [
+        ("machine_bus", lambda: machine_figure(bus)),
         ("profiles", lambda: figures.profiles_figure(profiles)),
         ("envelope", lambda: figures.envelope_figure(env, ratings)),
         ("thermal", lambda: figures.thermal_figure(profiles, thermal)),
