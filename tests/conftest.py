@@ -40,16 +40,20 @@ def make_inertia_load():
 LONGEST_FIRST = (  # measured with --durations (bench/RESULTS.md, issue 17), longest first
     "test_end_to_end_print.py",  # the LibreOffice prints of every example, servosize demo
     "test_end_to_end.py",  # every example through the CLI (shared with the file above), corpus, LibreOffice
+    "test_discrete_fast.py",  # every example and objective against Ipopt
     "test_batch_kill9.py",  # 20 kills of a batch driver: mostly waiting, so it overlaps the other worker
+    "test_batch_e2e.py",
+    "test_results_writer.py",
     "test_motion_opt.py",
     "test_import_graph.py",
     "test_batch.py",
     "test_forward_inverse_examples.py",
+    "test_selection_checks.py",
+    "test_batch_faults.py",
     "test_report.py",
-    "test_results_writer.py",
-    "test_batch_e2e.py",
     "test_machine_outputs.py",
     "test_report_pdf.py",
+    "test_report_figure_reuse.py",
     "test_batch_dask.py",
 )
 
