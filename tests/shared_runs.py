@@ -5,7 +5,9 @@ documented xdist pattern (pytest-xdist docs, "Making session-scoped fixtures exe
 the first worker to take a file lock in the run's common temporary folder
 (``tmp_path_factory.getbasetemp().parent``, one per pytest run) computes the value and stores it as JSON;
 the others wait for the lock and read it. Without xdist the value is computed in the session's own folder
-(the parent there is shared by all pytest runs, so it is never used as a cache).
+(the parent there is shared by all pytest runs, so it is never used as a cache). Within one process the value
+is also kept in memory: a session fixture imported into a second test module (test_end_to_end_print.py
+imports test_end_to_end's) is a second fixture definition, which would otherwise compute it again.
 
 A computation that raises leaves no stored value: the next worker computes it again and reports its own
 error, so a failure is never hidden behind a cache.
@@ -38,7 +40,17 @@ def once_per_run(tmp_path_factory: pytest.TempPathFactory, name: str, build: Cal
         Writes its files into the empty folder it is given and returns a JSON-serialisable value (paths as
         strings); callers must treat the files as read-only, since every worker reads the same ones.
     """
-    if os.environ.get("PYTEST_XDIST_WORKER") is None:  # one process: the session fixture is the cache
+    key = (str(tmp_path_factory.getbasetemp()), name)
+    if key not in _IN_PROCESS:  # a fixture imported into a second test module is a second FixtureDef
+        _IN_PROCESS[key] = _once(tmp_path_factory, name, build)
+    return _IN_PROCESS[key]
+
+
+_IN_PROCESS: dict[tuple[str, str], JsonValue] = {}
+
+
+def _once(tmp_path_factory: pytest.TempPathFactory, name: str, build: Callable[[Path], JsonValue]) -> JsonValue:
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:  # one process: this process's memo is the cache
         return build(tmp_path_factory.mktemp(name))
     root = tmp_path_factory.getbasetemp().parent / f"shared-{name}"
     root.mkdir(exist_ok=True)
