@@ -60,6 +60,7 @@ BENCHES: tuple[Bench, ...] = (
     # the same processes as an installed package runs them: bytecode cached (issue 16)
     Bench("bench_process.py", ("--repeat", "5", "--bytecode", "cached"), ("--repeat", "3", "--bytecode", "cached")),
     Bench("bench_batch.py", (), ("--count", "10"), timeout_s=3600.0),
+    Bench("bench_worker_start.py", (), ("--workers", "2", "--count", "1")),
     Bench("bench_memory.py", (), ("--samples", "50000", "--points", "20000"), timeout_s=3600.0),
 )
 
