@@ -38,7 +38,10 @@ demo: system venv
 test: system venv
 	$(VENV)/bin/ruff check engine tests bench
 	$(VENV)/bin/ruff format --check engine tests bench
-	$(PY) -m pytest -q
+	# Bytecode written even where the environment says PYTHONDONTWRITEBYTECODE: the suite starts many
+	# servosize processes and 2 xdist workers, each compiling the engine and re-writing the tests'
+	# asserts again without it (clean clone, idle 2-core box: 5:35 -> 4:58, issue 17).
+	env -u PYTHONDONTWRITEBYTECODE $(PY) -m pytest -q
 
 lint: venv
 	$(VENV)/bin/ruff check engine tests bench
